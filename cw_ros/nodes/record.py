@@ -26,10 +26,8 @@ from cw_ros.nodes.common import clock_seconds
 from cw_ros.nodes.replay import message_type
 
 
-def main(args=None):
-    """Run ``record``; return an exit status."""
-    argv = list(sys.argv if args is None else args)
-    own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+def build_parser():
+    """The parser of ``record``'s own options (``test/test_docs.py`` checks the docs by it)."""
     parser = argparse.ArgumentParser(prog="record", description=__doc__.split("\n\n")[0])
     parser.add_argument("out", help="bag folder to write")
     parser.add_argument("--topics", nargs="+", required=True)
@@ -38,6 +36,14 @@ def main(args=None):
     parser.add_argument("--flush-period", type=float, default=1.0, metavar="S",
                         help="write what was received to the file every S wall seconds "
                              "(a crash loses at most that much; default 1)")
+    return parser
+
+
+def main(args=None):
+    """Run ``record``; return an exit status."""
+    argv = list(sys.argv if args is None else args)
+    own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    parser = build_parser()
     cli = parser.parse_args(own)
     if not cli.flush_period > 0:
         parser.error(f"--flush-period: must be > 0 s, got {cli.flush_period}")

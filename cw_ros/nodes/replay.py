@@ -52,8 +52,8 @@ def recorded_qos(profiles):
     return qos
 
 
-def parse_args(argv):
-    """Command-line options (ROS arguments removed)."""
+def build_parser():
+    """The parser of ``replay``'s own options (``test/test_docs.py`` checks the docs by it)."""
     parser = argparse.ArgumentParser(prog="replay", description=__doc__.split("\n\n")[0])
     parser.add_argument("bag", help="rosbag2 folder, .mcap or .db3 file")
     parser.add_argument("--rate", type=float, default=1.0, help="speed-up factor (default 1)")
@@ -82,6 +82,12 @@ def parse_args(argv):
     parser.add_argument("--lockstep-timeout", type=float, default=10.0, metavar="S",
                         help="wall seconds to wait at most per message (a chain that emits "
                              "nothing, e.g. in a gap of every sensor, does not stall the replay)")
+    return parser
+
+
+def parse_args(argv):
+    """Command-line options (ROS arguments removed)."""
+    parser = build_parser()
     args = parser.parse_args(argv)
     remap = {}
     for entry in args.remap:
