@@ -16,15 +16,18 @@ from ros_helpers.graph import RosPeer
 pytestmark = pytest.mark.ros
 
 
-def write_samples(path, rate_hz, seconds, topics=("/wind/a",), jitter=0.0, seed=1):
-    """A bag of WindSample at ``rate_hz`` with optional random spacing; returns log times."""
+def write_samples(path, rate_hz, seconds, topics=("/wind/a",), jitter=0.0, seed=1, depth=100):
+    """A bag of WindSample at ``rate_hz`` with optional random spacing; returns log times.
+
+    ``depth`` is the QoS history depth recorded for the topics, which replay offers again.
+    """
     rng = np.random.default_rng(seed)
     n = int(rate_hz * seconds)
     gaps = np.full(n, 1.0 / rate_hz) * (1.0 + jitter * rng.uniform(-1, 1, n))
     times = 1_700_000_000.0 + np.cumsum(gaps)
     with BagWriter(path) as bag:
         for topic in topics:
-            bag.add_topic(topic, "cw_msgs/msg/WindSample", qos(reliable=True, depth=100))
+            bag.add_topic(topic, "cw_msgs/msg/WindSample", qos(reliable=True, depth=depth))
         for i, t in enumerate(times):
             for topic in topics:
                 bag.write(topic, "cw_msgs/msg/WindSample", int(round(t * 1e9)),

@@ -109,7 +109,10 @@ def test_replay_warns_for_a_topic_it_cannot_decode_and_plays_the_others(ros_work
 
 def test_replay_plays_around_a_damaged_stretch_and_says_incomplete(ros_workspace, tmp_path):
     bag = tmp_path / "damaged"
-    write_samples(bag, rate_hz=50, seconds=200)   # 10 000 messages in one 1-MiB chunk
+    # 10 000 messages in one 1-MiB chunk, recorded with a history as deep as the bag (replay
+    # offers the recorded depth) and played at 500 messages/s: at 5 000/s on a machine at load
+    # 15 the listener lost 2 200-2 700 of them, with depth 100 or 10 000 alike.
+    write_samples(bag, rate_hz=50, seconds=200, depth=10000)
     file = next(bag.glob("*.mcap"))
     data = bytearray(file.read_bytes())
     rng = random.Random(3)
@@ -123,7 +126,7 @@ def test_replay_plays_around_a_damaged_stretch_and_says_incomplete(ros_workspace
     except BagDamaged as exc:   # what the reader trusts, and how many were lost
         lost = exc.report.lost
     assert lost and len(trusted) + lost == 10000
-    status, received, err = play_and_count(ros_workspace, bag, "/wind/a", "--rate", "100")
+    status, received, err = play_and_count(ros_workspace, bag, "/wind/a", "--rate", "10")
     assert status == 1 and "INCOMPLETE" in err and f"{lost} lost" in err, err[-3000:]
     assert len(received) == len(trusted)                # after the damage too
     assert max(s for _, s in received) == pytest.approx(max(trusted) * 1e-9, abs=1e-6)
