@@ -16,6 +16,7 @@ NODES = [
     "operator_page = cw_ros.nodes.operator_page:main",
     "foxglove_bridge = cw_ros.nodes.foxglove_bridge:main",
     "warning_forecast = cw_ros.nodes.warning_forecast:main",
+    "surface_generator = cw_ros.nodes.surface_generator:main",
 ]
 
 setup(

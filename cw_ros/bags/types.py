@@ -23,7 +23,8 @@ from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 STORE = Stores.ROS2_KILTED
 
 CW_MSGS = ("WindSample", "WindStatistics", "VehicleWarning", "WindWarning", "VehicleForecast",
-           "WarningForecast")
+           "WarningForecast", "SurfaceBuildProgress", "SurfaceUpdate", "SurfaceBuildPoint",
+           "SurfaceBuildHistory")
 
 
 def msg_directory():

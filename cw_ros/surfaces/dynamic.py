@@ -50,8 +50,6 @@ import os
 import tempfile
 import warnings
 import zlib
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +60,8 @@ from cw_ros.reliability.line_sampling import line_sampling
 from cw_ros.reliability.result import generalised_beta
 from cw_ros.reliability.subset_simulation import subset_simulation
 from cw_ros.surfaces.limit_state import GustLimitState
+from cw_ros.surfaces.recording import SampleRecorder
+from cw_ros.surfaces.scheduling import run_columns
 from cw_ros.vehicles.road_vehicle import FRICTION
 
 MODEL_VERSION = "0.1"
@@ -259,8 +259,11 @@ def _atomic_json(path, obj):
         raise
 
 
-def _column(job):
-    """Run one column (all u0 at one v0, alpha_w, condition), from the largest u0 down."""
+def _column(job, on_point=None):
+    """Run one column (all u0 at one v0, alpha_w, condition), from the largest u0 down.
+
+    ``on_point(iu)`` is called after each newly finished point (progress reports).
+    """
     (vehicle_path, vehicle_class, mean_speed, v0, alpha, condition, index, seed, settings,
      roughness_length, progress_path, max_points, threads) = job
     if threads:
@@ -293,19 +296,23 @@ def _column(job):
             return False
         if settings.share and neighbour is not None and neighbour["pf"] < SKIP_BELOW:
             rec = dict(neighbour, method="monotone bound", n_calls=0, lines=0,
-                       multiple_crossings=0)
+                       multiple_crossings=0, samples=None)
         else:
             ls = GustLimitState(model, mean_speed[iu], v0, alpha, FRICTION[condition],
                                 roughness_length)
             # the column's seed: the same lines at every u0 (common random numbers, so the
             # roots of the upper neighbour are brackets here)
             rng = np.random.default_rng(point_seed(seed, vehicle_class, (iv, ia, ic)))
+            ls = SampleRecorder(ls)   # the build log's samples; changes no value
             rec = estimate_point(ls, rng, settings, neighbour)
+            rec["samples"] = ls.record()
         done[iu] = rec
         neighbour = rec
         new_points += 1
         _atomic_json(progress_path, {"key": job_key(job),
                                      "points": {str(k): v for k, v in done.items()}})
+        if on_point is not None:
+            on_point(iu)
     return True
 
 
@@ -320,7 +327,8 @@ def job_key(job):
 
 def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_angle,
                           conditions=("dry", "wet"), settings=None, seed=20150101,
-                          roughness_length=0.05, workers=1, max_points=None, preset=None):
+                          roughness_length=0.05, workers=1, max_points=None, preset=None,
+                          scheduler=None, on_progress=None):
     """Build the P_G surface of one road class by simulation (module notes).
 
     Parameters
@@ -341,6 +349,11 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
         Processes (1: in this process).  The result does not depend on it.
     max_points : int, optional
         Stop each column after this many new points and return None (for tests of resuming).
+    scheduler : str or distributed.Client, optional
+        Run the columns on a Dask cluster (``cw_ros.surfaces.scheduling``); the result does
+        not depend on it.
+    on_progress : callable, optional
+        ``on_progress(done, total, point)`` (``scheduling.run_columns``).
 
     Returns
     -------
@@ -375,12 +388,8 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
                              float(a), c, (iv, ia, ic), int(seed), sdict,
                              float(roughness_length),
                              str(progress / f"v{iv}_a{ia}_c{ic}.json"), max_points,
-                             1 if workers > 1 else 0))
-    if workers == 1:
-        finished = [_column(j) for j in jobs]
-    else:
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            finished = list(pool.map(_column, jobs))
+                             1 if workers > 1 or scheduler is not None else 0))
+    finished = run_columns(jobs, _column, workers, scheduler, on_progress)
     if not all(finished):
         return None
     shape = (u0.size, v0.size, alpha.size, len(conditions))

@@ -12,6 +12,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/WindWarning.msg"
   "msg/VehicleForecast.msg"
   "msg/WarningForecast.msg"
+  "msg/SurfaceBuildProgress.msg"
+  "msg/SurfaceUpdate.msg"
+  "msg/SurfaceBuildPoint.msg"
+  "msg/SurfaceBuildHistory.msg"
   DEPENDENCIES std_msgs
 )
 
