@@ -33,6 +33,15 @@ WARNING_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: Road condition commands: latched too, so the last command survives a node restart.
 CONDITION_QOS = WARNING_QOS
+#: Surface announcements (surface_generator -> wind_warning): reliable and latched, the last
+#: few (one per class of a run), so a wind_warning that starts late still hears of them.
+SURFACE_UPDATE_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                                reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Build progress: a stream, reliable, the last few.
+PROGRESS_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
 
 
 

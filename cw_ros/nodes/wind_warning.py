@@ -8,16 +8,18 @@ A site file or surface that cannot be used stops the node at start-up with a mes
 the problem; a bad message at run time is counted and never fatal.
 """
 
-from cw_msgs.msg import WindStatistics, WindWarning
+from cw_msgs.msg import SurfaceUpdate, WindStatistics, WindWarning
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from cw_ros.nodes.common import (CONDITION_QOS, STATISTICS_QOS, WARNING_QOS, StartupError,
+from cw_ros.nodes.common import (CONDITION_QOS, STATISTICS_QOS, SURFACE_UPDATE_QOS, WARNING_QOS,
+                                 StartupError,
                                  clock_seconds, declare, seconds_to_stamp, warning_message,
                                  resolve_config_path, spin_node)
 from cw_ros.messages import LEVEL_NAMES, snapshot_from_statistics
 from cw_ros.warning.chain import build_monitor
+from cw_ros.warning.surface_reload import SurfaceReloader
 from cw_ros.wind.statistics import WindSnapshot
 
 
@@ -84,6 +86,14 @@ class WindWarningNode(Node):
             self.create_subscription(WindStatistics, statistics_topic, self.on_statistics,
                                      STATISTICS_QOS)
         self.create_subscription(String, condition_topic, self.on_road_condition, CONDITION_QOS)
+        # live reload of regenerated surfaces (surface_generator's announcements)
+        updates_topic = declare(self, "surface_updates_topic", "/crosswind/surface_updates",
+                                "cw_msgs/SurfaceUpdate topic announcing regenerated surfaces; "
+                                "a valid one replaces the class's surface at once.")
+        self.reloader = SurfaceReloader(self.site, self.monitor)
+        self._surface_refused = False
+        self.create_subscription(SurfaceUpdate, updates_topic, self.on_surface_update,
+                                 SURFACE_UPDATE_QOS)
         self.create_timer(heartbeat, self.on_heartbeat)
         self.rejected = 0
         self.last_rejection = ""
@@ -131,6 +141,19 @@ class WindWarningNode(Node):
         except ValueError as exc:
             self._reject(f"road_condition: {exc}")
 
+    def on_surface_update(self, msg):
+        """A regenerated surface: swap it in, or keep the old one (``surface_reload``)."""
+        result = self.reloader.apply(msg.vehicle_class, msg.path, msg.sha256)
+        if result.refused:
+            self._surface_refused = True
+            self.get_logger().error(result.message)
+            return
+        self.get_logger().info(result.message)
+        if result.accepted:
+            self._surface_refused = False
+            if result.changed:
+                self._publish(result.decision, clock_seconds(self))
+
     def _audit(self, time, anemometer_id, snapshot, decision):
         """Log the decision; a failing log (disk full, folder gone) never stops the warnings."""
         if self.audit is None:
@@ -174,6 +197,12 @@ class WindWarningNode(Node):
         values = {"rejected": str(self.rejected), "last_rejection": self.last_rejection,
                   "published": str(self.published),
                   "road_condition": str(self.monitor.engine.road_condition)}
+        values.update(surface_reloads=str(self.reloader.accepted),
+                      surface_refusals=str(self.reloader.refused),
+                      surface_last_refusal=self.reloader.last_refusal)
+        if self._surface_refused:   # until a later announcement of the class is accepted
+            status.level = max(status.level, DiagnosticStatus.WARN)
+            status.message += "; new surface refused, old one kept"
         if self.audit is not None:
             # WARN while audit records are being lost (since the last report or right now)
             lost = self.audit.lost

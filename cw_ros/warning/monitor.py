@@ -169,6 +169,7 @@ class WarningMonitor:
         self._silent_beats = 0
         self._deadline = -math.inf   # the engine's next_change after the last evaluation
         self.missing_surfaces = {}   # class -> surface path not found (fail-safe classes)
+        self._last_now = -math.inf   # time of the last evaluation
 
     def on_snapshot(self, anemometer_id, snapshot, now):
         """Take one anemometer's snapshot (stamped ``now``); return ``(decision, changed)``.
@@ -222,7 +223,18 @@ class WarningMonitor:
         """Change the road condition (validated by the engine); takes effect at the next input."""
         self.engine.set_road_condition(condition)
 
+    def reevaluate(self):
+        """Evaluate again, at the time of the last evaluation, after the engine's surfaces changed.
+
+        Returns ``(decision, changed)``; ``(None, False)`` before the first evaluation (the
+        first snapshot or heartbeat evaluates anyway).
+        """
+        if self.decision is None:
+            return None, False
+        return self._evaluate(self._last_now)
+
     def _evaluate(self, now):
+        self._last_now = now
         decision = self.engine.update(now, dict(self.snapshots))
         changed = self.decision is None or decision.changed
         self.decision = decision
