@@ -3,9 +3,11 @@
 ``build --model quasi-static [--vehicles DIR] [--classes ...] [--out DIR] [--samples N]
 [--seed S]`` writes ``<out>/<class>.npz`` for each class (atomically); the grid options exist so
 that a test can build a tiny surface.  ``build --model dynamic [--classes ...] [--preset ci|default]
-[--workers N] [--seed S]`` builds road classes by simulation (``cw_ros.surfaces.dynamic``) on the
-preset's grid and settings, resumable from ``<out>/<class>.npz.progress/`` (removed once the
-surface is written) and the same for any ``--workers``.  ``show FILE`` prints the axes (u0 in
+[--workers N | --scheduler ADDRESS] [--seed S] [--log-dir DIR | --no-log]`` builds road classes
+by simulation (``cw_ros.batch.generate``) on the preset's grid and settings, with a progress bar
+on stderr, resumable from ``<out>/<class>.npz.progress/`` (removed once the surface is written)
+and the same for any ``--workers`` or Dask cluster; each build's MCAP log goes to
+``<out>/build_logs/<class>`` (``crosswind surfaces explain``).  ``show FILE`` prints the axes (u0 in
 m/s, v0 in km/h, alpha_w in degrees), the metadata and a small table of P_G.
 """
 
@@ -45,6 +47,15 @@ def register(subparsers):
                         "samples, for tests)")
     b.add_argument("--workers", type=int, default=1,
                    help="dynamic model: worker processes (the result does not depend on it)")
+    b.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="dynamic model: run the grid's columns on this Dask distributed "
+                        "scheduler (e.g. tcp://host:8786) instead of local processes")
+    b.add_argument("--log-dir", type=Path, default=None,
+                   help="dynamic model: folder of the MCAP build logs, one per class "
+                        "(default: <out>/build_logs)")
+    b.add_argument("--no-log", action="store_true", help="dynamic model: no build log")
+    b.add_argument("--no-progress", action="store_true",
+                   help="dynamic model: no progress bar on stderr")
     b.add_argument("--vehicles", type=Path, default=None,
                    help="folder of <class>.yaml files (default: config/vehicles)")
     b.add_argument("--classes", nargs="+", choices=CLASS_NAMES, default=list(ROAD_CLASSES),
@@ -78,6 +89,8 @@ def register(subparsers):
     s.add_argument("file", type=Path)
     s.add_argument("--condition", default=None, help="condition to tabulate (default: all)")
     s.set_defaults(func=run_show)
+    from cw_ros.commands import surfaces_explain
+    surfaces_explain.register(sub)
     parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
 
 
@@ -123,32 +136,28 @@ def run_build(args):
 
 
 def _run_dynamic(args, catalogue):
-    """``--model dynamic``: one surface per road class by simulation."""
-    import shutil
-
-    from cw_ros.surfaces import dynamic
+    """``--model dynamic``: one surface per road class by simulation (``batch.generate``)."""
+    from cw_ros.batch.generate import generate
+    from cw_ros.commands.progress import ProgressBar
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    rail = [n for n, v in catalogue.items() if v.kind != "road"]
-    if rail:
-        raise ValueError(f"--model dynamic builds road classes only; got {', '.join(rail)}")
-    preset = dynamic.PRESETS[args.preset]
-    dtype = np.float64 if args.float64 else np.float32
-    for name, vehicle in catalogue.items():
-        start = time.perf_counter()
-        path = args.out / f"{name}.npz"
-        surface = dynamic.build_dynamic_surface(
-            vehicle, path, preset["mean_speed"], preset["vehicle_speed"], preset["wind_angle"],
-            preset["conditions"], preset["settings"], seed=args.seed,
-            roughness_length=args.roughness_length or 0.05, workers=args.workers,
-            preset=args.preset)
-        save_surface(surface, path, probability_dtype=dtype)
-        shutil.rmtree(str(path) + ".progress", ignore_errors=True)
-        meta = surface.metadata
-        print(f"{name:18s} -> {path}  {time.perf_counter() - start:6.1f} s  "
+    bar = None if args.no_progress else ProgressBar()
+
+    def written(w):
+        if bar is not None:
+            bar.close()
+        meta = w.metadata
+        print(f"{w.vehicle_class:18s} -> {w.path}  {w.seconds:6.1f} s  "
               f"calls {meta['samples']['limit_state_calls']}  max cov {meta['max_cov']:.2g}  "
-              f"methods {meta['methods_used']}")
+              f"methods {meta['methods_used']}  sha256 {w.sha256[:12]}"
+              + (f"  log {w.log}" if w.log else ""), flush=True)
+
+    generate(catalogue, args.out, preset=args.preset, seed=args.seed, workers=args.workers,
+             scheduler=args.scheduler, roughness_length=args.roughness_length or 0.05,
+             probability_dtype=np.float64 if args.float64 else np.float32,
+             log_dir=None if args.no_log else (args.log_dir or args.out / "build_logs"),
+             on_progress=None if bar is None else bar.update, on_written=written)
     return 0
 
 
