@@ -108,15 +108,19 @@ def plot_histories(histories, path, title):
     panels = [(key, label) for key, label in PANELS
               if any(c == key or (key.endswith("_") and c.startswith(key)) for c in first)]
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 1.8 * len(panels)), sharex=True)
-    for h in histories:
+    styles = ("-", "--", ":", "-.")
+    for k, h in enumerate(histories):
+        colour = f"C{k}"
         channels = list(h.channels)
         values = np.asarray(h.values).reshape(len(channels), int(h.n_steps))
         t = values[channels.index("t")]
         for ax, (key, label) in zip(np.atleast_1d(axes), panels):
-            for c in channels:
-                if c == key or (key.endswith("_") and c.startswith(key)):
-                    ax.plot(t, values[channels.index(c)], lw=0.9,
-                            label=f"{h.kind} {c}" if key.endswith("_") else h.kind)
+            wheels = [c for c in channels
+                      if c == key or (key.endswith("_") and c.startswith(key))]
+            for j, c in enumerate(wheels):   # one colour per sample, a line style per wheel
+                ax.plot(t, values[channels.index(c)], lw=0.9, color=colour,
+                        ls=styles[j % len(styles)],
+                        label=f"{h.kind} {k}" if j == 0 else None)
             ax.set_ylabel(label, fontsize=8)
     np.atleast_1d(axes)[0].set_title(title, fontsize=9)
     np.atleast_1d(axes)[0].legend(fontsize=7)
