@@ -58,7 +58,7 @@ class Written:
 
 def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, scheduler=None,
              roughness_length=0.05, probability_dtype=np.float32, log_dir=None,
-             on_progress=None, on_written=None):
+             on_progress=None, on_written=None, grid=None):
     """Build, write and log the dynamic surface of every class of ``catalogue``.
 
     Parameters
@@ -75,6 +75,9 @@ def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, sch
         ``on_progress(Progress)``.
     on_written : callable, optional
         ``on_written(Written)`` after each class's file is in place.
+    grid : dict, optional
+        Axes replacing the preset's (``mean_speed``, ``vehicle_speed``, ``wind_angle`` in SI
+        units, ``conditions``); the method settings stay the preset's.
 
     Returns
     -------
@@ -89,7 +92,15 @@ def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, sch
     rail = [n for n, v in catalogue.items() if v.kind != "road"]
     if rail:
         raise ValueError(f"the dynamic model builds road classes only; got {', '.join(rail)}")
-    grid = dynamic.PRESETS[preset]
+    grid = dict(dynamic.PRESETS[preset], **{k: v for k, v in (grid or {}).items()
+                                            if v is not None and len(v)})
+    for key in ("mean_speed", "vehicle_speed", "wind_angle"):
+        axis = np.asarray(grid[key], dtype=float)
+        if axis.ndim != 1 or axis.size < 2 or not np.all(np.diff(axis) > 0):
+            raise ValueError(f"grid {key} must have >= 2 strictly increasing values, got "
+                             f"{axis.tolist()}")
+        grid[key] = axis
+    grid["conditions"] = tuple(grid["conditions"])
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
