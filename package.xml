@@ -31,7 +31,9 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- pip-only runtime imports (numba, PyWavelets, rosbags, mcap): see README, "Dependencies" -->
+  <!-- pip-only runtime imports (numba, PyWavelets, rosbags, mcap; dask/distributed for a
+       surface build on a Dask cluster, tqdm for its progress bar, both optional): see README,
+       "Dependencies" -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
