@@ -14,7 +14,10 @@ them and reports progress:
 On a Dask cluster nothing is assumed about a shared file system: a task gets the vehicle
 file's *text* and the column's progress record so far (for a resumed build), runs the column
 in a private temporary folder and returns the column's progress record; this process writes
-it to the progress folder atomically, exactly as a local worker would.  The workers need
+it to the progress folder atomically, exactly as a local worker would (so on a cluster a
+column's progress reaches the folder when the column is finished: an interrupted Dask build
+resumes from its last finished columns, a local one from its last finished points).  The
+workers need
 ``cw_ros`` importable (the same version: the progress key includes ``MODEL_VERSION`` and the
 vehicle file) and, like any Dask deployment, they exchange the tasks' arguments and results
 with the client by Dask's own serialisation (cloudpickle over its comms) -- these are plain
