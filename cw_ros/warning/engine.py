@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 from cw_ros.messages import CLOSED, LEVEL_NAMES, NONE, RESTRICTED
 from cw_ros.warning.policies import Inputs, fold_angle, make_policy
+from cw_ros.warning.sections import SectionModel
 from cw_ros.wind.statistics import QUALITY_DEGRADED, QUALITY_OK, QUALITY_STALE, wind_angle
 
 
@@ -61,6 +62,7 @@ class VehicleDecision:
     critical_wind_speed: float
     reason: str
     fail_safe: bool = False   # this class is fail-safe or recovering (not on the wire)
+    degraded: tuple = ()      # sections covered by neighbours (cw_ros.warning.sections)
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,7 @@ class Decision:
     wind_angle: float
     vehicles: tuple
     changed: bool
+    degraded: tuple = ()      # sections covered by neighbours, over all classes
 
 
 class _ClassState:
@@ -133,6 +136,7 @@ class DecisionEngine:
         # not on the time, so an update re-assesses only the anemometers whose snapshot is new:
         # with 20 anemometers a burst of 20 statistics costs 20 x 6 assessments, not 20 x 120.
         self._assessed = {}
+        self._sections = SectionModel(site, self.policy) if site.sections else None
 
     @property
     def policy_name(self):
@@ -210,6 +214,8 @@ class DecisionEngine:
         Returns the :class:`VehicleDecision` and, when the wind decided it, the candidate
         ``((level, mean), snapshot, alpha)`` for the site's deciding anemometer (else None).
         """
+        if self._sections is not None:
+            return self._decide_class_sections(c, valid, notes, now)
         state = self._states[c.name]
         found = []
         for a, s in valid:
@@ -256,6 +262,60 @@ class DecisionEngine:
         p, pu, rate, critical = numbers
         return VehicleDecision(c.name, level, p, pu, rate, speed_limit, critical, reason,
                                fail_safe), candidate
+
+    def _decide_class_sections(self, c, valid, notes, now):
+        """As :meth:`_decide_class` on a site with sections (:mod:`cw_ros.warning.sections`).
+
+        The same hysteresis and fail-safe rules; in addition, while a section is covered by
+        its neighbours (DEGRADED) the level is never lowered: a dead sensor is no evidence.
+        """
+        state = self._states[c.name]
+        r = self._sections.evaluate(c, self.surfaces.get(c.name), self.road_condition,
+                                    {a.id: s for a, s in valid})
+        if not r.fail_safe:
+            fail_safe = False
+            reason = r.reason
+            if r.degraded and state.level is not None and r.level < state.level:
+                level, state.below_since = state.level, None
+                reason += (f"; held at {LEVEL_NAMES[level]} while a section is DEGRADED "
+                           f"(raw {LEVEL_NAMES[r.level]})")
+            else:
+                level = self._hold(state, r.level, now)
+                if level > r.level and state.below_since is not None:
+                    left = self.site.hold_time - (now - state.below_since)
+                    reason += (f"; held at {LEVEL_NAMES[level]} for {left:.0f} s more "
+                               f"(raw {LEVEL_NAMES[r.level]})")
+            if r.level == RESTRICTED:
+                state.speed_limit = r.speed_limit
+            recovering = self._recovering(state, valid, now)
+            if recovering is not None:
+                fail_safe = True
+                if state.raised > level:
+                    level = state.raised
+                    reason = (f"FAIL-SAFE recovering: held at {LEVEL_NAMES[level]} until the "
+                              f"statistics are full and valid for "
+                              f"{self.site.fail_safe_recovery:.0f} s ({recovering:.0f} s "
+                              f"more); {reason}")
+            candidate = ((level, float(r.snapshot.mean_speed)), r.snapshot, r.wind_angle)
+            critical = r.reach[level + 1] if level < CLOSED and r.reach is not None \
+                else math.nan
+            numbers = (r.failure_probability, r.failure_probability_upper, r.failure_rate,
+                       critical)
+        else:
+            fail_safe = True
+            level = self._fail_safe(state)
+            reason = f"FAIL-SAFE ({r.reason}): held at {LEVEL_NAMES[level]}"
+            numbers = (math.nan,) * 4
+            candidate = None
+        if level < RESTRICTED:
+            state.speed_limit = math.nan
+        speed_limit = state.speed_limit if level == RESTRICTED else math.nan
+        if notes:
+            reason += "; " + "; ".join(notes)
+        state.fail_safe = fail_safe
+        p, pu, rate, critical = numbers
+        return VehicleDecision(c.name, level, p, pu, rate, speed_limit, critical, reason,
+                               fail_safe, r.degraded), candidate
 
     def _assess(self, c, a, s, angles):
         """The policy's assessment of class ``c`` at anemometer ``a``, cached per snapshot."""
@@ -344,8 +404,9 @@ class DecisionEngine:
         else:
             _, s, alpha = best
             mean, gust = float(s.mean_speed), float(s.max_gust)
+        degraded = tuple(sorted({d for v in vehicles for d in v.degraded}))
         return Decision(level, fail_safe, self.policy.name, mean, gust, alpha, tuple(vehicles),
-                        changed)
+                        changed, degraded)
 
 
 def _finite_or(x, default=-math.inf):

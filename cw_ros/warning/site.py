@@ -42,6 +42,34 @@ class Anemometer:
     height: float
     roughness_length: float
     stale_after: float
+    position: float = math.nan  # m along the crossing from the start of its first section
+
+
+@dataclass(frozen=True)
+class Section:
+    """One section of a crossing (see ``cw_ros.warning.sections`` for the model).
+
+    ``start``/``length`` (m) along the crossing; ``bearing`` (rad) of travel on it; ``height``
+    (m) of its running surface above the terrain; ``roughness_length`` (m) of its own terrain,
+    or None to keep each anemometer's; ``shelter_factor`` over ``shelter_fraction`` of its
+    length (a wind fence over part of it), the rest open (factor 1); ``anemometers``: the one
+    (nearest) or two (distance-weighted by position) ids that represent it.
+    """
+
+    id: str
+    start: float
+    length: float
+    bearing: float
+    height: float
+    roughness_length: object
+    shelter_factor: float
+    shelter_fraction: float
+    anemometers: tuple
+
+    @property
+    def end(self):
+        """Position of the section's end, m."""
+        return self.start + self.length
 
 
 @dataclass(frozen=True)
@@ -85,6 +113,11 @@ class Site:
     use_upper_bound: bool
     fallback_gust_rate: float  # 1/s
     thresholds: Thresholds
+    # sections of the crossing (empty: the crossing is one point, the worst anemometer decides)
+    sections: tuple = ()
+    section_decision: str = "worst_section"   # or "journey" (eq. 5.20 over the sections)
+    max_cover_distance: float = 1000.0        # m, see cw_ros.warning.sections
+    cover_factor: float = 1.2                 # estimate, see cw_ros.warning.sections
 
     @property
     def anemometer_ids(self):
@@ -104,9 +137,15 @@ _TOP_KEYS = {
     "fail_safe_recovery": False,
     "fail_safe_level": False, "policy": False, "use_upper_bound": False,
     "fallback_gust_rate": False, "thresholds": False,
+    "sections": False, "section_decision": False, "max_cover_distance": False,
+    "cover_factor": False,
 }
 _ANEMOMETER_KEYS = {"id": True, "topic": True, "height": True, "roughness_length": True,
-                    "stale_after": False}
+                    "stale_after": False, "position": False}
+_SECTION_KEYS = {"id": True, "length": True, "bearing_deg": False, "height": False,
+                 "roughness_length": False, "shelter_factor": False, "shelter_fraction": False,
+                 "anemometers": True}
+SECTION_DECISIONS = ("worst_section", "journey")
 _CLASS_KEYS = {"reference_speed_kmh": True, "surface": False}
 _THRESHOLD_KEYS = {"advisory": False, "restricted": False, "min_speed_kmh": False}
 
@@ -198,7 +237,10 @@ def site_from_dict(data, path="<site>"):
             r.fail(f"{key}.height", f"{height} m must exceed roughness_length {z0} m (eq. 2.4)")
         a_stale = r.number(a.get("stale_after", stale_after), f"{key}.stale_after", 0.0,
                            86400.0, lo_open=True)
-        parsed.append(Anemometer(aid, topic, height, z0, a_stale))
+        position = math.nan
+        if "position" in a:
+            position = r.number(a["position"], f"{key}.position", -1e5, 2e5)
+        parsed.append(Anemometer(aid, topic, height, z0, a_stale, position))
     for attr in ("id", "topic"):
         seen = [getattr(a, attr) for a in parsed]
         for i, v in enumerate(seen):
@@ -240,6 +282,18 @@ def site_from_dict(data, path="<site>"):
                                         f"{advisory}")
     min_kmh = r.number(th.get("min_speed_kmh", 30.0), "thresholds.min_speed_kmh", 0.0, 400.0)
 
+    shelter_factor = r.number(data.get("shelter_factor", 1.0), "shelter_factor", 0.0, 1.0,
+                              lo_open=True)
+    sections = _sections(r, data, parsed, bearing_deg, exposed_length, shelter_factor)
+    for k in ("section_decision", "max_cover_distance", "cover_factor"):
+        if k in data and not sections:
+            r.fail(k, "only valid with sections")
+    section_decision = r.choice(data.get("section_decision", "worst_section"),
+                                "section_decision", SECTION_DECISIONS)
+    max_cover = r.number(data.get("max_cover_distance", 1000.0), "max_cover_distance", 0.0,
+                         1e5)
+    cover_factor = r.number(data.get("cover_factor", 1.2), "cover_factor", 1.0, 10.0)
+
     fs_names = [n.lower() for n in LEVEL_NAMES]
     fail_safe = r.choice(data.get("fail_safe_level", "restricted"), "fail_safe_level",
                          fs_names[1:])
@@ -248,8 +302,7 @@ def site_from_dict(data, path="<site>"):
         bearing=math.radians(bearing_deg), two_way=two_way, exposed_length=exposed_length,
         anemometers=tuple(parsed), classes=tuple(parsed_classes),
         road_conditions=tuple(conditions), road_condition=road_condition,
-        shelter_factor=r.number(data.get("shelter_factor", 1.0), "shelter_factor", 0.0, 1.0,
-                                lo_open=True),
+        shelter_factor=shelter_factor,
         stale_after=stale_after,
         hold_time=r.number(data.get("hold_time", 1800.0), "hold_time", 0.0, 86400.0),
         fail_safe_recovery=r.number(data.get("fail_safe_recovery", 600.0),
@@ -260,7 +313,69 @@ def site_from_dict(data, path="<site>"):
         fallback_gust_rate=r.number(data.get("fallback_gust_rate", 0.25), "fallback_gust_rate",
                                     0.0, 100.0, lo_open=True),
         thresholds=Thresholds(advisory, restricted, min_kmh / 3.6),
+        sections=sections, section_decision=section_decision, max_cover_distance=max_cover,
+        cover_factor=cover_factor,
     )
+
+
+def _sections(r, data, anemometers, bearing_deg, exposed_length, shelter_factor):
+    """Validate ``sections`` (consecutive, from position 0): a tuple of :class:`Section`."""
+    if "sections" not in data:
+        for i, a in enumerate(anemometers):
+            if math.isfinite(a.position):
+                r.fail(f"anemometers[{i}].position", "only valid with sections")
+        return ()
+    raw = data["sections"]
+    if not isinstance(raw, list) or not raw:
+        r.fail("sections", "must be a non-empty list")
+    by_id = {a.id: a for a in anemometers}
+    for i, a in enumerate(anemometers):
+        if not math.isfinite(a.position):
+            r.fail(f"anemometers[{i}].position", "missing required key (the site has sections)")
+    out, start = [], 0.0
+    for i, sec in enumerate(raw):
+        key = f"sections[{i}]"
+        r.mapping(sec, key, _SECTION_KEYS)
+        sid = r.string(sec["id"], f"{key}.id", _ID)
+        if sid in [s.id for s in out]:
+            r.fail(f"{key}.id", f"duplicate id {short(sid)}")
+        length = r.number(sec["length"], f"{key}.length", 0.0, 1e5, lo_open=True)
+        b = r.number(sec.get("bearing_deg", bearing_deg), f"{key}.bearing_deg", 0.0, 360.0)
+        if b == 360.0:
+            r.fail(f"{key}.bearing_deg", "must be in [0, 360), got 360.0")
+        height = r.number(sec.get("height", 0.0), f"{key}.height", 0.0, 300.0)
+        z0 = None
+        if "roughness_length" in sec:
+            z0 = r.number(sec["roughness_length"], f"{key}.roughness_length", 0.0, 2.5,
+                          lo_open=True)
+        sf = r.number(sec.get("shelter_factor", shelter_factor), f"{key}.shelter_factor",
+                      0.0, 1.0, lo_open=True)
+        frac = r.number(sec.get("shelter_fraction", 1.0), f"{key}.shelter_fraction", 0.0, 1.0)
+        ids = sec["anemometers"]
+        if not isinstance(ids, list) or not 1 <= len(ids) <= 2:
+            r.fail(f"{key}.anemometers", f"must be a list of one (nearest) or two "
+                                         f"(distance-weighted) anemometer ids, got {short(ids)}")
+        for j, aid in enumerate(ids):
+            if aid not in by_id:
+                r.fail(f"{key}.anemometers[{j}]", f"unknown anemometer {short(aid)} (known: "
+                                                  f"{', '.join(by_id)})")
+        if len(ids) == 2:
+            if ids[0] == ids[1]:
+                r.fail(f"{key}.anemometers", f"the same anemometer twice: {short(ids)}")
+            if by_id[ids[0]].position == by_id[ids[1]].position:
+                r.fail(f"{key}.anemometers", f"{ids[0]} and {ids[1]} are at the same position "
+                                             f"{by_id[ids[0]].position:g} m: nothing to weight")
+        for aid in ids:
+            if z0 is not None and by_id[aid].height <= z0:
+                r.fail(f"{key}.roughness_length", f"{z0} m must be below the height "
+                                                  f"{by_id[aid].height} m of {aid} (eq. 2.4)")
+        out.append(Section(sid, start, length, math.radians(b), height, z0, sf, frac,
+                           tuple(ids)))
+        start += length
+    if abs(start - exposed_length) > 0.5:
+        r.fail("sections", f"lengths add up to {start:g} m, not exposed_length "
+                           f"{exposed_length:g} m")
+    return tuple(out)
 
 
 def load_site(path):
