@@ -171,6 +171,10 @@ class WindWarningNode(Node):
             status.level, status.message = DiagnosticStatus.ERROR, "fail-safe"
         else:
             status.level, status.message = DiagnosticStatus.OK, f"level {decision.level}"
+        if decision is not None and decision.degraded:
+            # sections covered by their neighbours (cw_ros.warning.sections): WARN, not ERROR
+            status.level = max(status.level, DiagnosticStatus.WARN)
+            status.message += f"; DEGRADED sections: {', '.join(decision.degraded)}"
         values = {"rejected": str(self.rejected), "last_rejection": self.last_rejection,
                   "published": str(self.published),
                   "road_condition": str(self.monitor.engine.road_condition)}
@@ -186,6 +190,8 @@ class WindWarningNode(Node):
             self._audit_lost_reported = lost
             values.update(audit_written=str(self.audit.written), audit_lost=str(lost),
                           audit_error=self.audit.last_error)
+        if decision is not None and self.site.sections:
+            values["degraded_sections"] = ", ".join(decision.degraded)
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         array = DiagnosticArray(status=[status])
         seconds_to_stamp(array.header.stamp, now)
