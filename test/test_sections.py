@@ -289,3 +289,20 @@ def test_section_keys_without_sections_are_refused():
     d["section_decision"] = "journey"
     with pytest.raises(SiteConfigError, match="section_decision: only valid with sections"):
         site_from_dict(d, "site.yaml")
+
+
+def test_threshold_schemes_see_the_sensors_statistics_and_the_worst_section_decides(van):
+    # wyoming (mean wind, section 7.4.1): van ADVISORY above 13.4 m/s, CLOSED above 17.9 m/s
+    site = site_from_dict(site_dict(policy="wyoming"), ROOT / "x.yaml")
+    model = SectionModel(site, make_policy("wyoming", site))
+    r = model.evaluate(site.classes[0], van, "dry", {"a": snapshot(18.5, 0.0),
+                                                    "b": snapshot(10.0, 0.0)})
+    means = {p[0]: p[4] for p in r.parts}
+    # no height, roughness or shelter transfer; the weighted mean between a and b on s2
+    assert means["s1"] == 18.5 and means["s3"] == 10.0
+    assert means["s2/fenced"] == pytest.approx(250 / 600 * 18.5 + 350 / 600 * 10.0, rel=1e-12)
+    assert means["s2/open"] == pytest.approx(50 / 600 * 18.5 + 550 / 600 * 10.0, rel=1e-12)
+    assert r.level == CLOSED and r.reason.startswith("section s1: wyoming")
+    r = model.evaluate(site.classes[0], van, "dry", {"a": snapshot(10.0, 0.0),
+                                                    "b": snapshot(15.0, 0.0)})
+    assert r.level == ADVISORY and r.reason.startswith("section s3: wyoming")
