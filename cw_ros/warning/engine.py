@@ -28,6 +28,13 @@ statistics to a raw level):
   in calm weather does not restrict traffic for a whole hold time.  ``Decision.fail_safe`` is
   true while any class is fail-safe or recovering from it.
 
+- **Sections.**  A site with ``sections`` is decided by :mod:`cw_ros.warning.sections`
+  instead of the worst anemometer (the wind carried to each section, the worst section or
+  the journey probability of eq. 5.20, sections that lost their sensors covered by their
+  neighbours and flagged DEGRADED); the hysteresis and fail-safe rules above are the same, and
+  while a section is covered the level is never lowered.  A site without sections takes the
+  code path described above, unchanged.
+
 The wind angle is recomputed from each snapshot's ``mean_direction`` and the site's bearing
 (the snapshot's own ``wind_angle`` is not used, so statistics computed without a bearing work
 too).  The engine is deterministic: the same sequence of ``update(now, statistics)`` calls gives the

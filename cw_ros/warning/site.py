@@ -7,6 +7,13 @@ errors name the key path, e.g. ``classes.truck.reference_speed_kmh``.  Units: SI
 keys that say otherwise (``bearing_deg``, ``*_kmh``).  Surface paths are relative to the site
 file; a class without one uses ``../surfaces/<class>.npz`` beside the site folder.  A key
 given twice in one mapping is refused too (YAML would silently keep the last).
+
+Optional ``sections`` describe the crossing as consecutive sections (length, bearing, height
+of the running surface above the terrain, roughness length, shelter over a fraction of the
+length, the one or two anemometers that represent it; the anemometers then need their
+``position`` along the crossing), with ``section_decision``, ``max_cover_distance`` and
+``cover_factor``; see :mod:`cw_ros.warning.sections` and
+``config/sites/demo_viaduct_sections.yaml``.  Without them ``Site.sections`` is ``()``.
 """
 
 import math
