@@ -262,7 +262,7 @@ class SectionModel:
         """Raw result for class ``c`` from ``valid`` (anemometer id -> snapshot)."""
         site = self.site
         assessed = []   # (part, assessment, scale, real snapshot, alpha, covered)
-        degraded, notes = [], []
+        degraded, notes, idents = [], [], []
         for part in self.parts:
             src = self._sources(part, valid)
             if src is None:
@@ -271,10 +271,11 @@ class SectionModel:
                                      f"max_cover_distance {site.max_cover_distance:g} m")
             anems, weights, covered = src
             key = (part.label, c.name)
-            ident = (tuple(id(valid[a.id]) for a in anems), covered, road_condition,
-                     id(surface))
+            # the inputs themselves (not their id(): a freed snapshot's id is reused), compared
+            # by identity as the engine's own cache does
+            ident = (*(valid[a.id] for a in anems), covered, road_condition, surface)
             hit = self._cache.get(key)
-            if hit is None or hit[0] != ident:
+            if hit is None or not _same(hit[0], ident):
                 snap, virtual, scale, nearest = self._snapshot(part, anems, weights, covered,
                                                                valid)
                 angles, alpha = section_angles(site, part.section, snap.mean_direction)
@@ -284,6 +285,7 @@ class SectionModel:
                 hit = (ident, (a, scale, nearest, alpha, inputs, anems))
                 self._cache[key] = hit
             a, scale, nearest, alpha, inputs, anems = hit[1]
+            idents.append(hit[0])
             if a.fail_safe:
                 return SectionResult(CLOSED, True, f"section {part.label}: {a.reason}")
             if covered:
@@ -302,7 +304,14 @@ class SectionModel:
         limiting = min(restricted, key=lambda x: x[1].speed_limit) if restricted else None
         journey_mode = site.section_decision == "journey" and self.transfers
         if journey_mode:
-            level, limit, limiting_label = self._journey_level(c, journey, assessed)
+            # the speed scan re-assesses every part at each speed: cached per inputs
+            key = ("journey", c.name)
+            ident = tuple(idents)
+            hit = self._cache.get(key)
+            if hit is None or not _same(hit[0], ident):
+                hit = (ident, self._journey_level(c, journey, assessed))
+                self._cache[key] = hit
+            level, limit, limiting_label = hit[1]
             critical, reach = math.nan, None
         else:
             level = a.level
@@ -365,6 +374,14 @@ class _Reach:
     def __getitem__(self, level):
         u = self._reach[level]
         return u / self._scale if math.isfinite(u) and self._scale > 0 else math.nan
+
+
+def _same(a, b):
+    """Whether two cache keys hold the very same inputs (identity, element by element)."""
+    if len(a) != len(b):
+        return False
+    return all(x is y or (isinstance(x, tuple) and isinstance(y, tuple) and _same(x, y))
+               or (isinstance(x, (bool, str)) and x == y) for x, y in zip(a, b))
 
 
 def _finite_or(x, default=-math.inf):
