@@ -372,10 +372,10 @@ def _sections(r, data, anemometers, bearing_deg, exposed_length, shelter_factor)
             if by_id[ids[0]].position == by_id[ids[1]].position:
                 r.fail(f"{key}.anemometers", f"{ids[0]} and {ids[1]} are at the same position "
                                              f"{by_id[ids[0]].position:g} m: nothing to weight")
-        for aid in ids:
-            if z0 is not None and by_id[aid].height <= z0:
+        for a in anemometers:   # any of them may cover the section when its own are lost
+            if z0 is not None and a.height <= z0:
                 r.fail(f"{key}.roughness_length", f"{z0} m must be below the height "
-                                                  f"{by_id[aid].height} m of {aid} (eq. 2.4)")
+                                                  f"{a.height} m of {a.id} (eq. 2.4)")
         out.append(Section(sid, start, length, math.radians(b), height, z0, sf, frac,
                            tuple(ids)))
         start += length
