@@ -106,7 +106,6 @@ class SectionResult:
     failure_probability_upper: float = math.nan
     failure_rate: float = math.nan       # sum lambda_i L_i / L, 1/s (length-weighted mean)
     speed_limit: float = math.nan
-    critical_wind_speed: float = math.nan
     journey_probability: float = math.nan
     degraded: tuple = ()                 # labels of covered sections
     reach: object = None                 # level -> anemometer mean reaching it (or None)
@@ -199,6 +198,7 @@ class SectionModel:
                     policy if p.shelter_factor == site.shelter_factor
                     else make_policy(policy.name, replace(site, shelter_factor=p.shelter_factor)))
         self._cache = {}
+        self._winds = {}
 
     # ---------------------------------------------------------------- wind at a part
     def _sources(self, part, valid):
@@ -276,9 +276,15 @@ class SectionModel:
             ident = (*(valid[a.id] for a in anems), covered, road_condition, surface)
             hit = self._cache.get(key)
             if hit is None or not _same(hit[0], ident):
-                snap, virtual, scale, nearest = self._snapshot(part, anems, weights, covered,
-                                                               valid)
-                angles, alpha = section_angles(site, part.section, snap.mean_direction)
+                # the part's wind does not depend on the class: built once per inputs
+                wind = self._winds.get(part.label)
+                if wind is None or not _same(wind[0], ident[:-2]):
+                    snap, virtual, scale, nearest = self._snapshot(part, anems, weights,
+                                                                   covered, valid)
+                    angles, alpha = section_angles(site, part.section, snap.mean_direction)
+                    wind = (ident[:-2], (snap, virtual, scale, nearest, angles, alpha))
+                    self._winds[part.label] = wind
+                snap, virtual, scale, nearest, angles, alpha = wind[1]
                 inputs = Inputs(c.name, c.reference_speed, virtual, snap, angles,
                                 road_condition, surface)
                 a = self._policies[part.shelter_factor].assess(inputs)
@@ -312,14 +318,13 @@ class SectionModel:
                 hit = (ident, self._journey_level(c, journey, assessed))
                 self._cache[key] = hit
             level, limit, limiting_label = hit[1]
-            critical, reach = math.nan, None
+            reach = None
         else:
             level = a.level
             limit = limiting[1].speed_limit if limiting is not None and level == RESTRICTED \
                 else math.nan
             limiting_label = limiting[0].label if limiting is not None else None
             reach = _Reach(a.reach, scale)
-            critical = reach[level + 1] if level < CLOSED else math.nan
         reason = f"section {part.label}: {a.reason}"
         reason += (f"; journey over {len(assessed)} parts ({length:g} m at "
                    f"{v * 3.6:.0f} km/h): P {journey:.2e} (eq. 5.20), decided on "
@@ -330,7 +335,7 @@ class SectionModel:
             reason += "; DEGRADED " + ", ".join(notes)
         return SectionResult(
             level, False, reason, a.failure_probability, a.failure_probability_upper,
-            failure_rate=exposure / length, speed_limit=limit, critical_wind_speed=critical,
+            failure_rate=exposure / length, speed_limit=limit,
             journey_probability=journey, degraded=tuple(degraded), snapshot=nearest,
             wind_angle=alpha, reach=reach,
             parts=tuple((p.label, x.level, x.severity, x.speed_limit, i.snapshot.mean_speed)
