@@ -73,7 +73,8 @@ from cw_ros.wind.statistics import QUALITY_DEGRADED, QUALITY_OK, WindSnapshot, w
 # Blending height (m) above which the wind no longer depends on the local roughness:
 # Wieringa (1986), "Roughness-dependent geographical interpolation of surface wind speed
 # averages", Q. J. R. Meteorol. Soc. 112:867-889, uses 60 m for his "potential wind" transfer
-# between terrains.  Estimate (estimate: true): the blending height grows with the patch size.
+# between terrains (cited from memory: the paper is not among the project's references, so
+# unverified).  Estimate (estimate: true): the blending height grows with the patch size.
 BLENDING_HEIGHT = 60.0
 
 _SNAPSHOT_FIELDS = tuple(WindSnapshot.__dataclass_fields__)
