@@ -65,6 +65,8 @@ terrain (estimate: the along-wind integral scale of u' is of the order of 100-30
 import math
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from cw_ros.messages import ADVISORY, CLOSED, NONE, RESTRICTED
 from cw_ros.warning.policies import Inputs, RiskPolicy, fold_angle, make_policy
 from cw_ros.wind.profile import convert_height
@@ -350,22 +352,34 @@ class SectionModel:
         if journey < th.restricted:
             return ADVISORY, math.nan, None
         v_ref = c.reference_speed
-        kmh = math.floor(v_ref * 3.6 + 1e-9)
-        best = None
-        while kmh * 1.0 / 3.6 >= th.min_speed - 1e-12 and kmh > 0:
-            v = kmh / 3.6
-            rates = []
-            for part, _, _, _, _, inputs in assessed:
-                at_v = self._policies[part.shelter_factor].assess(
-                    replace(inputs, reference_speed=v))
-                rates.append((part, at_v.failure_rate))
-            p = -math.expm1(-sum(r * part.length for part, r in rates) / v)   # eq. 5.20 at v
-            if p < th.restricted:
-                best = (v, max(rates, key=lambda x: x[1] * x[0].length)[0].label)
-                break
-            kmh -= 1
-        if best is None:
+        # whole km/h from the reference speed down to min_speed
+        kmh = np.arange(math.floor(v_ref * 3.6 + 1e-9), 0, -1.0)
+        speeds = kmh[kmh / 3.6 >= th.min_speed - 1e-12] / 3.6
+        if speeds.size == 0:
             return CLOSED, math.nan, None
+        # lambda_i(v) = N+ P_G(u0_i, v, alpha_i) as the risk policy assesses it (the same u0,
+        # angles, bound and N+), for all speeds in one batch per part
+        exposure = np.zeros(speeds.size)
+        shares = []
+        for part, a, _, _, _, inputs in assessed:
+            policy = self._policies[part.shelter_factor]
+            u0, _ = policy._to_surface_speed(inputs, inputs.surface)
+            angles = np.asarray(inputs.wind_angles or inputs.surface.wind_angle, dtype=float)
+            p, pu = inputs.surface.probability(u0, speeds[:, None], angles[None, :],
+                                               inputs.road_condition)
+            decide = (pu if self.site.use_upper_bound else p).max(axis=1)
+            gust_rate = float(getattr(inputs.snapshot, "gust_rate", math.nan))
+            if not (math.isfinite(gust_rate) and gust_rate >= 0):
+                gust_rate = self.site.fallback_gust_rate
+            share = gust_rate * decide * part.length
+            shares.append((part, share))
+            exposure += share
+        p_journey = -np.expm1(-exposure / speeds)                        # eq. 5.20 at each v
+        ok = np.flatnonzero(p_journey < th.restricted)
+        if ok.size == 0:
+            return CLOSED, math.nan, None
+        i = int(ok[0])   # the highest speed that keeps P_J below the threshold
+        best = (float(speeds[i]), max(shares, key=lambda x: x[1][i])[0].label)
         return RESTRICTED, min(best[0], v_ref), best[1]
 
 
