@@ -50,7 +50,9 @@ DOCS = sorted([ROOT / "README.md", *ROOT.glob("docs/**/*.md")])
 
 #: Parameters every node gets to start in-process: a site for the nodes that need one, and
 #: port 0 for the servers (a fixed port may be taken).  Their defaults are not compared.
-START_PARAMETERS = {"site_file": "config/sites/demo_viaduct.yaml", "port": 0}
+# parameters a node needs to start (surface_generator builds nothing until it is spun)
+START_PARAMETERS = {"site_file": "config/sites/demo_viaduct.yaml", "port": 0,
+                    "out_dir": "out/test_docs_surfaces"}
 
 
 # -- reading the docs ---------------------------------------------------------------------------

@@ -116,7 +116,14 @@ class SurfaceGeneratorNode(Node):
             f"{self.out_dir} on " + (f"Dask scheduler {self.scheduler}" if self.scheduler
                                      else f"{self.workers} local worker(s)"))
         self.thread = threading.Thread(target=self._build, name="surface_build", daemon=True)
-        self.thread.start()
+        # the build starts with the executor's first turn, not in the constructor: a node that is
+        # only constructed (a tool listing its parameters) builds nothing
+        self._start_timer = self.create_timer(0.0, self._start)
+
+    def _start(self):
+        self._start_timer.cancel()
+        if not self.thread.is_alive() and not self.done.is_set():
+            self.thread.start()
 
     def _build(self):
         from pathlib import Path
