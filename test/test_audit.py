@@ -180,7 +180,8 @@ def test_audit_log_dir_that_cannot_be_created_is_fatal(tmp_path, ros_workspace):
     blocker.write_text("not a folder\n")
     params = write_params(tmp_path / "params.yaml", write_site(tmp_path / "site.yaml"),
                           warning__audit_log_dir=str(blocker / "audit"))
-    proc = start("bringup", params, env=ros_workspace)
+    # --exit-on-error: by default a bad audit_log_dir leaves wind_warning unconfigured
+    proc = start("bringup", params, "--exit-on-error", env=ros_workspace)
     try:
         out, err = proc.communicate(timeout=120)
     finally:

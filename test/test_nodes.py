@@ -279,7 +279,9 @@ def test_bad_samples_are_rejected_counted_and_diagnosed(chain):
 def test_a_parameter_of_the_wrong_type_or_range_stops_the_node(tmp_path, ros_workspace,
                                                                override, expect):
     params = write_params(tmp_path / "params.yaml", write_site(tmp_path / "site.yaml"))
-    proc = start("bringup", params, "--ros-args", "-p", override, env=ros_workspace)
+    # exit_on_error: by default a bad parameter leaves the node unconfigured (test_lifecycle.py)
+    proc = start("bringup", params, "--ros-args", "-p", override, "-p", "exit_on_error:=true",
+                 env=ros_workspace)
     try:
         out, err = proc.communicate(timeout=60)
     finally:
@@ -344,7 +346,8 @@ def test_bad_site_or_surface_file_stops_the_node_at_start_up(tmp_path, ros_works
         site = write_site(tmp_path / "site.yaml", surfaces=surfaces)
         expect = "truck.npz"
     params = write_params(tmp_path / "params.yaml", site)
-    proc = start("bringup", params, env=ros_workspace)
+    # --exit-on-error: by default a bad file leaves the node unconfigured (test_lifecycle.py)
+    proc = start("bringup", params, "--exit-on-error", env=ros_workspace)
     try:
         out, err = proc.communicate(timeout=60)
     finally:

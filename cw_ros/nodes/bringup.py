@@ -1,13 +1,20 @@
 """``bringup``: ``wind_stats`` and ``wind_warning`` in one process, from one parameter file.
 
-``bringup [PARAMS.yaml] [--ros-args ...]``: the file is a standard ROS 2 parameter file with a
-``wind_stats:`` and a ``wind_warning:`` section (default: the shipped
+``bringup [PARAMS.yaml] [--exit-on-error] [--ros-args ...]``: the file is a standard ROS 2
+parameter file with a ``wind_stats:`` and a ``wind_warning:`` section (default: the shipped
 ``config/bringup.yaml``).  ``launch`` is not on PyPI; users with a full ROS 2 installation can
 use ``launch/cw_ros.launch.py`` instead, which starts the same two nodes with the same file.
 Both nodes share one single-threaded executor (``cw_ros.nodes.common.spin_nodes``), and
 ``wind_warning`` takes the statistics ``wind_stats`` publishes directly, in the same callback,
 instead of through DDS and the executor's queue (the topic is still published): a decision is
 made as soon as its statistics exist, whatever else the executor has queued.
+
+Both are lifecycle nodes (``cw_ros.nodes.lifecycle``): bringup drives each through configure
+and activate, ``wind_stats`` first.  A bad site file, surface or parameter leaves that node
+unconfigured with the reason logged, and the process keeps serving the lifecycle services, so
+the file can be fixed and the node configured again (``~/change_state``) without a restart.
+``--exit-on-error`` (the same as ``--ros-args -p exit_on_error:=true``) keeps the behaviour
+scripts rely on: ``[FATAL] <reason>`` on stderr and exit status 2.
 """
 
 import sys
@@ -25,11 +32,15 @@ def main(args=None):
     """Run both nodes; return an exit status."""
     args = list(sys.argv if args is None else args)
     positional = remove_ros_args(args)[1:]
+    exit_on_error = "--exit-on-error" in positional
+    positional = [a for a in positional if a != "--exit-on-error"]
     if len(positional) > 1 or any(a in ("-h", "--help") for a in positional):
         print(__doc__)
         return 0 if positional and positional[0] in ("-h", "--help") else 2
     params = resolve_config_path(positional[0] if positional else DEFAULT_PARAMS)
-    user_ros_args = [a for a in args[1:] if a not in positional]
+    user_ros_args = [a for a in args[1:] if a not in positional and a != "--exit-on-error"]
+    if exit_on_error:   # for every node of the process
+        user_ros_args += ["--ros-args", "-p", "exit_on_error:=true"]
     built = []
 
     def stats():

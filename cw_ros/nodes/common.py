@@ -42,6 +42,8 @@ def declare(node, name, default, description, *, low=None, high=None, step=None,
 
     rclpy enforces the type (fixed by the default) and the range; a value from a parameter
     file or ``-p`` that breaks either becomes a :class:`StartupError` naming the parameter.
+    On a lifecycle node (``cw_ros.nodes.lifecycle.ManagedNode``) the error is recorded
+    instead and fails ``configure``; the parameter is then writable while unconfigured.
     """
     descriptor = ParameterDescriptor(description=description, read_only=read_only)
     if isinstance(default, float) and low is not None:
@@ -50,13 +52,15 @@ def declare(node, name, default, description, *, low=None, high=None, step=None,
     elif isinstance(default, int) and not isinstance(default, bool) and low is not None:
         descriptor.integer_range = [IntegerRange(
             from_value=int(low), to_value=int(high), step=int(step or 0))]
+    limits = f" in [{low}, {high}]" if low is not None else ""
+    message = (f"{node.get_name()}: parameter {name}: expected a {type(default).__name__}"
+               f"{limits} ({description})")
+    if hasattr(node, "declare_managed"):  # a lifecycle node: a bad value fails configure only
+        return node.declare_managed(name, default, descriptor, message)
     try:
         return node.declare_parameter(name, default, descriptor).value
     except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
-        kind = type(default).__name__
-        limits = f" in [{low}, {high}]" if low is not None else ""
-        raise StartupError(f"{node.get_name()}: parameter {name}: expected a {kind}{limits} "
-                           f"({description}); {exc}") from None
+        raise StartupError(f"{message}; {exc}") from None
 
 
 def share_directory():
@@ -136,13 +140,18 @@ def spin_nodes(factories, args=None):
     One single-threaded executor: rclpy's multi-threaded one was measured to fall behind at a
     few hundred samples per second (its dispatch overhead).  A configuration error raised while
     building a node (bad site file, bad surface file, bad parameter) stops the process with the
-    message and status 2; the nodes already built are destroyed cleanly.
+    message and status 2; the nodes already built are destroyed cleanly.  A lifecycle node
+    (``cw_ros.nodes.lifecycle``) is started once built, in order: with ``autostart`` it is
+    configured and activated (a bad file leaves it unconfigured, the process keeps serving its
+    lifecycle services; with ``exit_on_error`` it stops as above).
     """
     rclpy.init(args=args)
     nodes = []
     try:
         for factory in factories:
             nodes.append(factory())
+            if hasattr(nodes[-1], "start"):
+                nodes[-1].start()
         executor = SingleThreadedExecutor()
         for node in nodes:
             executor.add_node(node)

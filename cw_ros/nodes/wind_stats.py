@@ -6,6 +6,11 @@ publishes ``cw_msgs/WindStatistics`` (reliable) each ``publish_period`` of sampl
 ``diagnostic_msgs/DiagnosticArray`` (rate, staleness and rejections per sensor) on the node
 clock, so a replay under ``use_sim_time`` behaves like live data.  A bad sample is rejected and
 counted, never fatal.
+
+A managed (lifecycle) node (``cw_ros.nodes.lifecycle``): ``configure`` reads the parameters,
+loads and validates the site file and creates the publishers; ``activate`` subscribes to the
+anemometers and starts the timers.  A bad site file or parameter leaves it unconfigured with
+the reason logged (``exit_on_error:=true``: exit status 2).
 """
 
 import collections
@@ -15,9 +20,9 @@ import statistics
 from cw_msgs.msg import WindSample, WindStatistics
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.node import Node
 
 from cw_ros.messages import stamp_seconds
+from cw_ros.nodes.lifecycle import ManagedNode
 from cw_ros.nodes.common import (SENSOR_QOS, STATISTICS_QOS, StartupError, clock_seconds,
                                  declare, resolve_config_path, seconds_to_stamp, spin_node,
                                  statistics_message)
@@ -26,11 +31,15 @@ from cw_ros.warning.site import SiteConfigError, load_site
 from cw_ros.wind.statistics import QUALITY_OK, QUALITY_STALE
 
 
-class WindStatsNode(Node):
+class WindStatsNode(ManagedNode):
     """Rolling statistics per anemometer of one site."""
 
     def __init__(self, name="wind_stats", **kwargs):
         super().__init__(name, **kwargs)
+        self.local_listeners = []  # callables taking each published message (bringup)
+
+    def configure(self):
+        """Parameters, the site file, the publishers (lifecycle ``configure``)."""
         default = StatisticsSettings()
         site_file = declare(self, "site_file", "", "Site YAML file (config/sites/*.yaml).")
         self.period = declare(self, "publish_period", default.publish_period,
@@ -56,6 +65,7 @@ class WindStatsNode(Node):
         diagnostics_period = declare(self, "diagnostics_period", 1.0,
                                      "Diagnostics publication period, s of node-clock time.",
                                      low=0.1, high=60.0)
+        self.require_valid_parameters()
         if not site_file:
             raise StartupError("wind_stats: parameter site_file is required (a site YAML file)")
         try:
@@ -66,10 +76,10 @@ class WindStatsNode(Node):
         except (SiteConfigError, OSError, ValueError) as exc:
             raise StartupError(f"wind_stats: {exc}") from exc
         stats = self.scheduler.statistics
-        self.publisher = self.create_publisher(WindStatistics, self.topic, STATISTICS_QOS)
+        self.publisher = self.create_lifecycle_publisher(WindStatistics, self.topic,
+                                                         STATISTICS_QOS)
         self.resolved_topic = self.resolve_topic_name(self.topic)
-        self.local_listeners = []  # callables taking each published message (bringup)
-        self.diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.diagnostics = self.create_lifecycle_publisher(DiagnosticArray, "/diagnostics", 10)
         self._accepted_since = dict.fromkeys(stats, 0)
         self._errors = 0
         # samples that never arrived: gaps in a sensor's stamps beyond its typical interval
@@ -81,6 +91,14 @@ class WindStatsNode(Node):
         self.wrong_type = dict.fromkeys(stats, 0)
         self._missing_reported = dict.fromkeys(stats, 0)
         self._intervals = {a: collections.deque(maxlen=64) for a in stats}
+        self._diag_period = diagnostics_period
+        self._last_diag = None
+        self.get_logger().info(
+            f"site {self.site.site_id}: {len(stats)} anemometer(s) "
+            f"{', '.join(a.topic for a in self.site.anemometers)} -> {self.topic}")
+
+    def activate(self):
+        """Subscribe to the anemometers, start the timers (lifecycle ``activate``)."""
         for anemometer in self.site.anemometers:
             events = SubscriptionEventCallbacks(
                 message_lost=lambda info, a=anemometer.id: self._lost(a, info))
@@ -88,13 +106,8 @@ class WindStatsNode(Node):
                 WindSample, anemometer.topic,
                 lambda msg, a=anemometer.id: self.on_sample(a, msg), SENSOR_QOS,
                 event_callbacks=events)
-        self._diag_period = diagnostics_period
-        self._last_diag = None
         self.create_timer(self.period, self.on_tick)
-        self.create_timer(diagnostics_period, self.on_diagnostics)
-        self.get_logger().info(
-            f"site {self.site.site_id}: {len(stats)} anemometer(s) "
-            f"{', '.join(a.topic for a in self.site.anemometers)} -> {self.topic}")
+        self.create_timer(self._diag_period, self.on_diagnostics)
 
     def on_sample(self, anemometer_id, msg):
         """One WindSample: update the statistics, publish snapshots whose boundary passed."""

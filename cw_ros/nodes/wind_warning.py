@@ -4,34 +4,47 @@ Subscribes to ``cw_msgs/WindStatistics``, runs the decision engine of ``cw_ros.w
 the site file and the failure-probability surfaces, and publishes ``cw_msgs/WindWarning``
 (reliable, TRANSIENT_LOCAL, depth 1: the topic is state) on every change and as a heartbeat,
 plus diagnostics.  The road condition can change at run time on a ``std_msgs/String`` topic.
-A site file or surface that cannot be used stops the node at start-up with a message naming
-the problem; a bad message at run time is counted and never fatal.
+A site file or surface that cannot be used leaves the node unconfigured with a message naming
+the problem (``exit_on_error:=true``: exit status 2); a bad message at run time is counted and
+never fatal.
+
+A managed (lifecycle) node (``cw_ros.nodes.lifecycle``): ``configure`` reads the parameters,
+loads and validates the site file and the surfaces, opens the audit log and creates the
+publishers; ``activate`` subscribes and starts the heartbeat; ``cleanup`` closes the audit
+log.  While inactive the last warning stays in the TRANSIENT_LOCAL history of the topic (with
+its stamp); ``cleanup`` removes the publisher and with it that history.
 """
 
 from cw_msgs.msg import WindStatistics, WindWarning
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.node import Node
 from std_msgs.msg import String
 
 from cw_ros.nodes.common import (CONDITION_QOS, STATISTICS_QOS, WARNING_QOS, StartupError,
                                  clock_seconds, declare, seconds_to_stamp, warning_message,
                                  resolve_config_path, spin_node)
 from cw_ros.messages import LEVEL_NAMES, snapshot_from_statistics
+from cw_ros.nodes.lifecycle import ManagedNode
 from cw_ros.warning.chain import build_monitor
 from cw_ros.wind.statistics import WindSnapshot
 
 
-class WindWarningNode(Node):
+class WindWarningNode(ManagedNode):
     """Decision engine of one site on a ROS graph."""
 
     def __init__(self, name="wind_warning", statistics_source=None, **kwargs):
-        """Declare the parameters, load the site and surfaces, create topics and timers.
+        """A lifecycle node in unconfigured; ``configure`` and ``activate`` do the rest.
 
         ``statistics_source``: a ``WindStatsNode`` of the same process (``bringup``) whose
-        statistics are taken directly, without the DDS hop, when it publishes on this node's
-        statistics topic; the topic itself is still published for every other subscriber.
+        statistics are taken directly, without the DDS hop, when it is configured at this
+        node's activation and publishes on this node's statistics topic; the topic itself is
+        still published for every other subscriber.
         """
         super().__init__(name, **kwargs)
+        self.statistics_source = statistics_source
+        self.audit = None
+
+    def configure(self):
+        """Parameters, site file, surfaces, audit log, publishers (lifecycle ``configure``)."""
         site_file = declare(self, "site_file", "", "Site YAML file (config/sites/*.yaml).")
         policy = declare(self, "policy", "",
                          "Decision policy: risk, baker, us_three_level, wyoming, great_belt, "
@@ -54,6 +67,7 @@ class WindWarningNode(Node):
         self.audit_max_bytes = declare(self, "audit_log_max_bytes", 64 * 1024 * 1024,
                                        "Size at which the audit log rotates to a new file, bytes.",
                                        low=64 * 1024, high=2**40)
+        self.require_valid_parameters()
         if not site_file:
             raise StartupError("wind_warning: parameter site_file is required (a site YAML file)")
         try:
@@ -71,20 +85,9 @@ class WindWarningNode(Node):
                 raise StartupError(f"wind_warning: audit_log_dir {self.audit_dir!r}: cannot be "
                                    f"created or written: {exc}") from exc
         self._audit_lost_reported = 0
-        self.publisher = self.create_publisher(WindWarning, warning_topic, WARNING_QOS)
-        self.diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        topic = self.resolve_topic_name(statistics_topic)
-        if statistics_source is not None and statistics_source.resolved_topic == topic:
-            # same process, same topic: the message object wind_stats just published, at once
-            # (a warning is what the signs act on; the executor's queue is not in the way)
-            statistics_source.local_listeners.append(self.on_statistics)
-            self.get_logger().info(f"statistics taken directly from {statistics_source.get_name()}"
-                                   " in this process")
-        else:
-            self.create_subscription(WindStatistics, statistics_topic, self.on_statistics,
-                                     STATISTICS_QOS)
-        self.create_subscription(String, condition_topic, self.on_road_condition, CONDITION_QOS)
-        self.create_timer(heartbeat, self.on_heartbeat)
+        self.publisher = self.create_lifecycle_publisher(WindWarning, warning_topic, WARNING_QOS)
+        self.diagnostics = self.create_lifecycle_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._topics = (statistics_topic, condition_topic, heartbeat)
         self.rejected = 0
         self.last_rejection = ""
         self.published = 0
@@ -95,6 +98,33 @@ class WindWarningNode(Node):
             self.get_logger().error(
                 f"class {name}: surface file {path} not found: the class is FAIL-SAFE "
                 f"(held at least at {LEVEL_NAMES[self.site.fail_safe_level]}) until it is provided")
+
+    def activate(self):
+        """Subscribe to the statistics and road condition, start the heartbeat."""
+        statistics_topic, condition_topic, heartbeat = self._topics
+        topic = self.resolve_topic_name(statistics_topic)
+        source = self.statistics_source
+        if source is not None and getattr(source, "resolved_topic", None) == topic:
+            # same process, same topic: the message object wind_stats just published, at once
+            # (a warning is what the signs act on; the executor's queue is not in the way)
+            source.local_listeners.append(self.on_statistics)
+            self.get_logger().info(f"statistics taken directly from {source.get_name()}"
+                                   " in this process")
+        else:  # standalone, or wind_stats of this process not configured (yet): through DDS
+            self.create_subscription(WindStatistics, statistics_topic, self.on_statistics,
+                                     STATISTICS_QOS)
+        self.create_subscription(String, condition_topic, self.on_road_condition, CONDITION_QOS)
+        self.create_timer(heartbeat, self.on_heartbeat)
+
+    def deactivate(self):
+        """Stop taking statistics directly from wind_stats (the base drops the rest)."""
+        listeners = getattr(self.statistics_source, "local_listeners", [])
+        if self.on_statistics in listeners:
+            listeners.remove(self.on_statistics)
+
+    def cleanup(self):
+        """Close the audit log (lifecycle ``cleanup``, also after a failed configure)."""
+        self._close_audit()
 
     def on_statistics(self, msg):
         """One anemometer's statistics: evaluate, publish if the decision changed."""
@@ -142,6 +172,10 @@ class WindWarningNode(Node):
 
     def destroy_node(self):
         """Close the audit log (its last file gets its final name), then the node."""
+        self._close_audit()
+        return super().destroy_node()
+
+    def _close_audit(self):
         # getattr: rclpy destroys a node whose constructor failed too (the context tracks it)
         audit = getattr(self, "audit", None)
         if audit is not None:
@@ -150,7 +184,6 @@ class WindWarningNode(Node):
             if audit.lost:
                 self.get_logger().error(f"audit log: {audit.lost} message(s) lost in all "
                                         f"({audit.last_error})")
-        return super().destroy_node()
 
     def _publish(self, decision, stamp):
         self.publisher.publish(warning_message(self.site.site_id, decision, stamp))
