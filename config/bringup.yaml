@@ -11,6 +11,8 @@ wind_stats:
     future_tolerance: 1.0      # s of clock skew accepted on sample stamps
     statistics_topic: wind_statistics
     diagnostics_period: 1.0    # s of node-clock time
+    autostart: true            # lifecycle: configure, activate at start; false: wait unconfigured
+    exit_on_error: false       # true: a bad site file or parameter exits with status 2 (scripts)
 wind_warning:
   ros__parameters:
     site_file: config/sites/demo_viaduct.yaml
@@ -22,3 +24,5 @@ wind_warning:
     heartbeat_period: 1.0      # s; the current warning is republished this often
     audit_log_dir: ""          # folder for the rotating MCAP audit log; empty: none
     audit_log_max_bytes: 67108864   # 64 MiB per audit file before it rotates
+    autostart: true            # lifecycle: configure, activate at start; false: wait unconfigured
+    exit_on_error: false       # true: a bad site, surface or audit folder exits with status 2

@@ -19,10 +19,13 @@ from cw_ros.warning.chain import StatisticsSettings
 
 #: wind_stats parameters -> StatisticsSettings fields (the same names)
 STATISTICS_PARAMETERS = tuple(f.name for f in dataclasses.fields(StatisticsSettings))
-_STATS_IGNORED = ("site_file", "statistics_topic", "diagnostics_period", "use_sim_time")
+# autostart, exit_on_error: how a lifecycle node starts (cw_ros.nodes.lifecycle), not a decision
+_STATS_IGNORED = ("site_file", "statistics_topic", "diagnostics_period", "use_sim_time",
+                  "autostart", "exit_on_error")
 _WARNING_USED = ("site_file", "policy", "surfaces_dir", "heartbeat_period")
 _WARNING_IGNORED = ("statistics_topic", "warning_topic", "road_condition_topic",
-                    "audit_log_dir", "audit_log_max_bytes", "use_sim_time")
+                    "audit_log_dir", "audit_log_max_bytes", "use_sim_time", "autostart",
+                    "exit_on_error")
 
 
 @dataclasses.dataclass(frozen=True)
