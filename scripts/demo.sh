@@ -28,7 +28,8 @@ cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done; 
 trap cleanup EXIT
 
 echo "demo: storm $BAG at rate $RATE on ROS_DOMAIN_ID=$ROS_DOMAIN_ID; logs in $OUT"
-"$BIN/bringup" config/bringup.yaml --ros-args -p use_sim_time:=true \
+# --exit-on-error: a bad file ends bringup (checked below) instead of leaving a node unconfigured
+"$BIN/bringup" config/bringup.yaml --exit-on-error --ros-args -p use_sim_time:=true \
     -p "wind_warning:audit_log_dir:=$OUT/audit" >"$OUT/bringup.log" 2>&1 &
 pids+=($!); bringup=$!
 "$BIN/record" "$OUT/warnings" --topics /wind_warning /wind_statistics \
