@@ -248,3 +248,91 @@ def test_bringup_keeps_serving_after_a_bad_site_and_the_fixed_chain_decides(
     assert err.count("lifecycle: configure failed, staying unconfigured") == 2, err[-3000:]
     # configured before wind_warning was activated: the statistics go straight across
     assert "statistics taken directly from wind_stats" in err
+
+
+@pytest.fixture
+def context(ros_workspace):
+    import rclpy
+    from rclpy.context import Context
+    ctx = Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    ctx.try_shutdown()
+
+
+def _entities(node):
+    return (sorted(p.topic_name for p in node.publishers), len(list(node.subscriptions)),
+            len(list(node.timers)))
+
+
+def test_a_programming_error_under_a_manager_returns_to_unconfigured_and_can_retry(
+        tmp_path, context, monkeypatch):
+    """In process, autostart false (a manager drives it): a bug in configure is an ERROR
+    transition (rclpy's error processing), the node ends unconfigured with nothing left
+    behind, and a later configure works; every step leaves exactly the entities it should."""
+    from rclpy.parameter import Parameter
+    import cw_ros.nodes.wind_warning as wind_warning
+    real = wind_warning.build_monitor
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug in the engine")
+    site = write_site(tmp_path / "site.yaml")
+    node = wind_warning.WindWarningNode(context=context, parameter_overrides=[
+        Parameter("site_file", value=str(site)), Parameter("autostart", value=False)])
+    try:
+        bare = _entities(node)
+        assert node.state_label() == "unconfigured" and bare[1:] == (0, 0)
+        monkeypatch.setattr(wind_warning, "build_monitor", broken)
+        node.trigger_configure()
+        assert node.state_label() == "unconfigured"
+        assert isinstance(node.unexpected_error, RuntimeError)
+        assert "RuntimeError: a bug in the engine" in node.last_error
+        assert _entities(node) == bare
+        monkeypatch.setattr(wind_warning, "build_monitor", real)
+        node.trigger_configure()
+        assert node.state_label() == "inactive" and node.unexpected_error is None
+        configured = _entities(node)
+        assert set(configured[0]) - set(bare[0]) == {"/wind_warning", "/diagnostics"}
+        assert configured[1:] == (0, 0)                     # nothing live while inactive
+        node.trigger_activate()
+        assert node.state_label() == "active"
+        assert _entities(node)[1:] == (2, 1)    # statistics, road condition; the heartbeat
+        node.trigger_deactivate()
+        assert node.state_label() == "inactive" and _entities(node) == configured
+        node.trigger_cleanup()
+        assert node.state_label() == "unconfigured" and _entities(node) == bare
+    finally:
+        node.destroy_node()
+
+
+def test_parameters_are_writable_only_while_unconfigured(tmp_path, context):
+    from rclpy.parameter import Parameter
+    from cw_ros.nodes.wind_stats import WindStatsNode
+    site = write_site(tmp_path / "site.yaml")
+    node = WindStatsNode(context=context, parameter_overrides=[
+        Parameter("site_file", value=str(site)), Parameter("autostart", value=False),
+        Parameter("gust_window", value="fast")])
+    try:
+        node.trigger_configure()
+        assert node.state_label() == "unconfigured"
+        assert "parameter gust_window: expected a float" in node.last_error
+        refused, = node.set_parameters([Parameter("gust_window", value=0.1)])  # range [0.25, 60]
+        assert not refused.successful and "gust_window" in node.parameter_errors
+        accepted, = node.set_parameters([Parameter("gust_window", value=3.0)])
+        assert accepted.successful and not node.parameter_errors
+        node.trigger_configure()
+        assert node.state_label() == "inactive" and node.last_error == ""
+        mast = node.scheduler.statistics["mast"]
+        assert (mast.window, mast.gust_window) == (600.0, 3.0)
+        locked, = node.set_parameters([Parameter("window", value=900.0)])
+        assert not locked.successful and "inactive: deactivate and clean up first" in locked.reason
+        own, = node.set_parameters([Parameter("autostart", value=True)])
+        assert not own.successful                            # read-only
+        node.trigger_cleanup()
+        again, = node.set_parameters([Parameter("window", value=900.0)])
+        assert again.successful
+        node.trigger_configure()
+        assert node.state_label() == "inactive"
+        assert node.scheduler.statistics["mast"].window == 900.0     # read again at configure
+    finally:
+        node.destroy_node()
