@@ -34,7 +34,9 @@ only while the node is unconfigured: they are read in ``configure``, so a value 
 would silently not apply; changing one means deactivate, clean up, set, configure, activate.
 A value from a parameter file or ``-p`` of the wrong type or out of range does not stop the
 node: the parameter is declared with its default, the error is recorded and ``configure``
-fails naming it until a valid value is set.
+fails naming it until a valid value is set.  (So with ``autostart:=false`` the node's own
+parameters are listed only after its first configure; give them in the parameter file or with
+``-p``, or set them after a first, failed configure.)
 
 Two parameters of the base itself (read-only, read in the constructor):
 
