@@ -220,8 +220,10 @@ def entry_points():
 def node_classes(module):
     """The rclpy node classes a node module defines or imports (not rclpy's own)."""
     from rclpy.node import Node
+    from cw_ros.nodes.lifecycle import ManagedNode
     return [c for c in vars(module).values()
-            if inspect.isclass(c) and issubclass(c, Node) and not c.__module__.startswith("rclpy")]
+            if inspect.isclass(c) and issubclass(c, Node) and c is not ManagedNode
+            and not c.__module__.startswith("rclpy")]
 
 
 @pytest.fixture(scope="module")
@@ -247,6 +249,8 @@ def declared(ros_workspace, entry_points):
                 if cls not in by_class:
                     node = cls()
                     try:
+                        if hasattr(node, "start"):   # a managed node declares in configure
+                            node.start()
                         names = node.list_parameters([], 0).names
                         by_class[cls] = (node.get_name(), {
                             n: node.get_parameter(n).value for n in names if n not in own})
@@ -318,6 +322,8 @@ def test_crosswind_commands_and_options_exist():
 
 def node_command(words, entry_points):
     """(executable, its arguments) of ``ros2 run cw_ros EXE ...`` or ``EXE ...``, else None."""
+    if words[:2] == ["ros2", "run"] and len(words) < 3:   # "ros2 run" named in prose
+        return None
     if words[:2] == ["ros2", "run"]:
         return (words[3] if len(words) > 3 else None), words[4:], words[2]
     if words[0] in entry_points and len(words) > 1:
