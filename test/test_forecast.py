@@ -242,10 +242,13 @@ def test_live_forecasts_equal_the_offline_ones(tmp_path, ros_workspace):
                                and peer.node.count_publishers("/wind_warning") >= 1,
                                timeout=60), "bringup did not come up"
         peer.spin_for(3.0)
+        # (the lockstep timeout only guards against a dead chain: with the default 10 s a
+        # chain slowed by a load of 12-15 fell behind and the clock led it by 16-24 s)
         # lockstep: the clock never leads the chain's statistics (no false STALE on a busy
         # machine, which would make the live statistics, and so the forecasts, differ)
         replay = start("replay", bag, "--rate", 50, "--wait-for-subscribers", "30",
-                       "--lockstep", "/wind_statistics", env=ros_workspace)
+                       "--lockstep", "/wind_statistics", "--lockstep-timeout", "300",
+                       env=ros_workspace)
         try:
             while replay.poll() is None:
                 peer.spin_for(0.5)

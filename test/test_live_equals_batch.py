@@ -46,11 +46,14 @@ def test_replayed_storm_gives_the_batch_decisions(tmp_path, ros_workspace):
     chain = start("bringup", ROOT / "config" / "bringup.yaml", "--ros-args", "-p",
                   "use_sim_time:=true", "-p", f"wind_warning:audit_log_dir:={audit}",
                   env=ros_workspace)
+    # (the lockstep timeout only guards against a dead chain: with the default 10 s a chain
+    # slowed by a load of 12-15 fell behind and the clock led it by 16-24 s)
     # lockstep: the replay never lets the clock lead the chain's statistics by more than 2 s
     # of storm time, so a busy machine cannot produce a false STALE (at rate 100 the 10-s
     # stale limit was 100 ms of wall time); rate 100 stays the upper bound of the pace
     replay = start("replay", STORM, "--rate", RATE, "--wait-for-subscribers", "30",
-                   "--lockstep", "/wind_statistics", env=ros_workspace)
+                   "--lockstep", "/wind_statistics", "--lockstep-timeout", "300",
+                   env=ros_workspace)
     try:
         replay.wait(timeout=7200 / RATE + 600)
     finally:
