@@ -11,9 +11,13 @@ vehicle catalogue (``vehicles``) and the bag metadata (``bags``).
   Anchors without aliases are harmless and accepted.
 - :func:`short` is the repr that error messages embed: at most ``limit`` characters, so a huge
   value never becomes a huge message.
+- :func:`write_atomic` writes a file so that a reader sees the old content or the new, never a
+  part (the project's rule for every file it writes: surfaces, progress files, site models).
 """
 
+import os
 import pathlib
+import tempfile
 
 import yaml
 
@@ -92,3 +96,32 @@ def short(value, limit=80):
     if len(text) <= limit:
         return text
     return f"{text[:limit - 20]}... ({len(text)} chars)"
+
+
+def write_atomic(path, write, binary=True):
+    """Write ``path`` atomically: ``write(fh)`` fills a temporary file in the same folder.
+
+    The temporary file is flushed, fsynced and renamed over ``path`` (``os.replace``, atomic on
+    POSIX).
+
+    On any exception the temporary file is removed and ``path`` is untouched.  The file gets
+    the usual mode (0666 less the umask; ``mkstemp`` alone would give 0600).
+    """
+    path = pathlib.Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else
+                                                        {"encoding": "utf-8"})) as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise

@@ -23,10 +23,10 @@ so the order of estimate and bound and the monotonicity along u0 survive it.
 
 import json
 import os
-import tempfile
 
 import numpy as np
 
+from cw_ros.files import write_atomic
 from cw_ros.surfaces.surface import Surface
 
 FORMAT_VERSION = 1
@@ -66,23 +66,7 @@ def save_surface(surface, path, probability_dtype=np.float64):
         "probability_upper": up,
         "metadata": np.asarray(json.dumps(surface.metadata, allow_nan=False, sort_keys=True)),
     }
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".surface-", suffix=".npz.tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)   # mkstemp creates 0600; give the usual file mode
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    write_atomic(path, lambda fh: np.savez_compressed(fh, **arrays))
 
 
 def load_surface(path):

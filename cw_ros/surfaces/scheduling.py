@@ -25,11 +25,12 @@ tuples, lists, dicts and strings here, and nothing the project reads from a file
 """
 
 import json
-import os
 import tempfile
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 from pathlib import Path
+
+from cw_ros.files import write_atomic
 
 #: positions in a ``dynamic`` job tuple (see ``dynamic.build_dynamic_surface``)
 VEHICLE_PATH, MEAN_SPEED, INDEX, PROGRESS_PATH = 0, 2, 6, 10
@@ -61,20 +62,7 @@ def run_column_remote(job, vehicle_name, vehicle_text, record_text):
 
 
 def _write_atomic(path, text):
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=".progress-", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    write_atomic(path, lambda fh: fh.write(text), binary=False)
 
 
 def _point_count(progress_path):

@@ -43,14 +43,13 @@ extrapolating to stronger winds than were measured is a choice the caller must m
 import hashlib
 import json
 import math
-import os
-import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy import stats
 
+from cw_ros.files import write_atomic
 from cw_ros.wind.gust_detection import detect_gusts
 from cw_ros.wind.weibull import weibull_fit
 
@@ -276,17 +275,7 @@ def save_site_model(model, path):
     """Write the model as JSON atomically (temporary file in the same folder, then rename)."""
     path = Path(path)
     text = json.dumps(model.to_json(), indent=2, allow_nan=False)
-    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_atomic(path, lambda f: f.write(text + "\n"), binary=False)
 
 
 _BIN_FLOATS = ("mean_speed_low", "mean_speed_high", "weibull_shape", "weibull_scale",
