@@ -1,4 +1,4 @@
-"""``crosswind surfaces build|show``: build P_G surfaces from a vehicle model, inspect a file.
+"""``crosswind surfaces build|show|plot|critical|fidelity``: build, inspect, tabulate surfaces.
 
 ``build --model quasi-static [--vehicles DIR] [--classes ...] [--out DIR] [--samples N]
 [--seed S]`` writes ``<out>/<class>.npz`` for each class (atomically); the grid options exist so
@@ -6,7 +6,10 @@ that a test can build a tiny surface.  ``build --model dynamic [--classes ...] [
 [--workers N] [--seed S]`` builds road classes by simulation (``cw_ros.surfaces.dynamic``) on the
 preset's grid and settings, resumable from ``<out>/<class>.npz.progress/`` (removed once the
 surface is written) and the same for any ``--workers``.  ``show FILE`` prints the axes (u0 in
-m/s, v0 in km/h, alpha_w in degrees), the metadata and a small table of P_G.
+m/s, v0 in km/h, alpha_w in degrees), the metadata and a small table of P_G.  ``plot FILES --out
+DIR`` draws characteristic curves (``cw_ros.batch.curves``), ``critical FILES --probabilities
+...`` prints the critical-wind table (``cw_ros.batch.critical``) and ``fidelity`` writes the
+fidelity report (``cw_ros.batch.fidelity``).
 """
 
 import json
@@ -78,7 +81,127 @@ def register(subparsers):
     s.add_argument("file", type=Path)
     s.add_argument("--condition", default=None, help="condition to tabulate (default: all)")
     s.set_defaults(func=run_show)
+    _register_tables(sub)
     parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
+
+
+def default_surface_files():
+    """The shipped ``config/surfaces/*.npz`` of this source tree."""
+    folder = Path(__file__).resolve().parents[2] / "config" / "surfaces"
+    return sorted(folder.glob("*.npz"))
+
+
+def _probability(text):
+    value = float(text)
+    if not (math.isfinite(value) and 0.0 < value <= 1.0):
+        raise ValueError(f"must be in (0, 1], got {text!r}")
+    return value
+
+
+def _register_tables(sub):
+    """``plot``, ``critical`` and ``fidelity`` (issue 10, items 6 and 7)."""
+    from cw_ros.warning.policies import POLICY_NAMES
+
+    p = sub.add_parser("plot", help="PNG of P_G against u0 (characteristic curves, figures "
+                                    "7.9-7.19)")
+    p.add_argument("files", type=Path, nargs="*",
+                   help="surface files (default: the shipped config/surfaces/*.npz)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--condition", default="dry")
+    p.add_argument("--vehicle-speed-kmh", type=_positive_float, default=60.0)
+    p.add_argument("--wind-angle-deg", type=float, default=0.0)
+    p.add_argument("--policy", choices=POLICY_NAMES, default="risk",
+                   help="whose threshold lines to draw")
+    p.add_argument("--per-speed", action="store_true",
+                   help="one PNG per class with a line per vehicle speed")
+    p.set_defaults(func=run_plot)
+
+    c = sub.add_parser("critical", help="critical mean wind per class, speed and condition at "
+                                        "given P_G levels (section 7.4.2)")
+    c.add_argument("files", type=Path, nargs="*",
+                   help="surface files (default: the shipped config/surfaces/*.npz)")
+    c.add_argument("--probabilities", type=_probability, nargs="+", default=None,
+                   help="P_G levels (default 1e-3 5e-3 1e-2 2e-2)")
+    c.add_argument("--vehicle-speeds-kmh", type=_positive_float, nargs="+", default=None,
+                   help="default 30 60 80 100 (and 120 160 200 for rail)")
+    c.add_argument("--wind-angle-deg", type=float, default=0.0)
+    c.add_argument("--conditions", nargs="+", default=None, help="default: all of each file")
+    c.add_argument("--upper", action="store_true",
+                   help="invert the upper confidence bound instead of the estimate")
+    c.add_argument("--csv", type=Path, default=None, help="also write the table as CSV")
+    c.add_argument("--markdown", type=Path, default=None, help="also write it as Markdown")
+    c.set_defaults(func=run_critical)
+
+    f = sub.add_parser("fidelity", help="the fidelity report: the project's numbers beside "
+                                        "the dissertation's (docs/fidelity.md)")
+    f.add_argument("--out", type=Path, default=Path("docs/fidelity.md"))
+    f.add_argument("--figures", type=Path, default=None,
+                   help="figure folder (default: figures/fidelity beside --out)")
+    f.add_argument("--quick", action="store_true",
+                   help="coarse grids and few samples (for the test suite)")
+    f.add_argument("--surfaces", type=Path, default=None,
+                   help="folder of the quasi-static surfaces (default: config/surfaces)")
+    f.add_argument("--seed", type=int, default=20151214)
+    f.set_defaults(func=run_fidelity)
+
+
+def _load_all(files):
+    files = list(files) or default_surface_files()
+    if not files:
+        raise ValueError("no surface files given and none in config/surfaces")
+    return [load_surface(f) for f in files]
+
+
+def run_plot(args):
+    """Write the characteristic curves; returns the exit status."""
+    from cw_ros.batch.curves import plot_curves
+    surfaces = _load_all(args.files)
+    paths = plot_curves(surfaces, args.out, condition=args.condition,
+                        vehicle_speed=args.vehicle_speed_kmh / 3.6,
+                        alpha_w=math.radians(args.wind_angle_deg), policy=args.policy,
+                        per_speed=args.per_speed)
+    for path in paths:
+        print(path)
+    return 0
+
+
+def run_critical(args):
+    """Print (and write) the critical-wind table; returns the exit status."""
+    from cw_ros.batch import critical
+    surfaces = _load_all(args.files)
+    levels = tuple(args.probabilities or critical.DEFAULT_LEVELS)
+    speeds = None if args.vehicle_speeds_kmh is None else [v / 3.6
+                                                           for v in args.vehicle_speeds_kmh]
+    rows = critical.critical_table(surfaces, levels, speeds,
+                                   math.radians(args.wind_angle_deg), args.conditions,
+                                   upper=args.upper)
+    if not rows:
+        raise ValueError(f"no rows: conditions {args.conditions} are on none of the surfaces")
+    what = "upper confidence bound" if args.upper else "estimate"
+    print(f"critical mean wind u0 (m/s at each surface's reference height) where P_G ({what}) "
+          "reaches each level; '>u' never on the grid up to u, '<=u' already at its lowest u0.")
+    print("published schemes (policies.py): A/R/C = from which value the class is at least "
+          "advisory/restricted/closed; gust thresholds with their ~equivalent 10-min mean "
+          "(1 + 3 I, an estimate)")
+    print(critical.format_text(rows, levels))
+    if args.csv is not None:
+        critical.write_text_atomic(args.csv, critical.format_csv(rows, levels))
+        print(f"CSV: {args.csv}")
+    if args.markdown is not None:
+        critical.write_text_atomic(args.markdown, critical.format_markdown(rows, levels) + "\n")
+        print(f"Markdown: {args.markdown}")
+    return 0
+
+
+def run_fidelity(args):
+    """Compute and write the fidelity report; returns the exit status."""
+    from cw_ros.batch import fidelity
+    figures = args.figures or args.out.parent / "figures" / "fidelity"
+    report = fidelity.build_report(quick=args.quick, figures=figures,
+                                   surfaces_dir=args.surfaces, seed=args.seed,
+                                   out=args.out, progress=print)
+    print(f"{args.out}: {len(report.items)} items, {report.seconds:.0f} s")
+    return 0
 
 
 def _grid(start, stop, step):
