@@ -1,0 +1,122 @@
+"""The fidelity report's quick run (``crosswind surfaces fidelity --quick``).
+
+Checks the report's structure (every item of issue 10, item 7, with its dissertation source and
+a project value or an explicit "not computed"), that every number an item records is printed in
+the Markdown, and recomputes some of them independently: a critical wind from the shipped
+surface with numpy, the rail FORM value against the closed-form conditional Monte Carlo of the
+same model, the published numbers against the dissertation's text.
+"""
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cw_ros.batch import fidelity
+from cw_ros.surfaces import load_surface
+
+ROOT = Path(__file__).resolve().parents[1]
+DISSERTATION = ROOT.parent.parent / "shared" / "reference" / \
+    "zhang-2015-crosswind-stability-dissertation.txt"
+KEYS = ("car_60", "clt_wet_60", "ordering", "truck_angle", "mass_height", "rail_form_ls",
+        "rail_accel", "rail_sides", "table61", "morris")
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fidelity") / "fidelity.md"
+    rep = fidelity.build_report(quick=True, figures=out.parent / "figures", out=out)
+    return rep, out
+
+
+def _numpy_critical(surface, level, v_kmh, condition):
+    iv = int(np.argmin(abs(surface.vehicle_speed * 3.6 - v_kmh)))
+    ia = int(np.argmin(abs(surface.wind_angle)))
+    col = np.maximum(surface.probability_table[:, iv, ia,
+                                               surface.conditions.index(condition)], 1e-12)
+    j = int(np.argmax(col >= level))
+    return float(np.interp(np.log(level), np.log(col[j - 1:j + 1]),
+                           surface.mean_speed[j - 1:j + 1]))
+
+
+def test_report_has_every_item_with_its_source_and_a_value(report):
+    rep, out = report
+    md = out.read_text()
+    assert [it.key for it in rep.items] == list(KEYS)
+    assert md.startswith("# Fidelity report") and "--quick run" in md
+    for it in rep.items:
+        assert f'<a id="{it.key}"></a>' in md
+        assert re.search(r"(figures?|table) \d\.\d+", it.source) and "line" in it.source, it.source
+        assert f"*Dissertation* ({it.source})" in md
+        assert it.numbers or "not computed" in "\n".join(it.lines).lower(), it.key
+    # the summary table has a row per item
+    summary = md.split("## Summary")[1].split("<a id=")[0]
+    assert sum(line.startswith("| [") for line in summary.splitlines()) == len(KEYS)
+    for it in rep.items:
+        for fig in it.figures:
+            assert Path(fig).read_bytes().startswith(b"\x89PNG")
+
+
+def test_every_recorded_number_is_printed(report):
+    rep, out = report
+    md = out.read_text()
+    for it in rep.items:
+        for label, value in it.numbers.items():
+            assert fidelity.fmt(value) in md, (it.key, label, value)
+
+
+def test_car_critical_wind_is_recomputed_from_the_shipped_surface(report):
+    rep, out = report
+    car = load_surface(ROOT / "config" / "surfaces" / "car.npz")
+    item = rep.items[0]
+    for cond in ("dry", "wet"):
+        expected = _numpy_critical(car, 1e-2, 60.0, cond)
+        assert item.numbers[f"qs {cond} 0.01"] == pytest.approx(expected, abs=1e-6)
+        row = [line for line in item.lines if line.startswith(f"| {cond} | 0.01 |")][0]
+        assert f"| {expected:.1f} |" in row
+    # u0 converted to 10 m by the log law (eq. 2.4), over z0 = 0.05 m
+    z = car.metadata["reference_height"]
+    dry = item.numbers["qs dry 0.01"]
+    assert item.numbers["qs dry 0.01 at 10 m"] == pytest.approx(
+        dry * math.log(10 / 0.05) / math.log(z / 0.05), rel=1e-9)
+
+
+def test_dynamic_points_carry_intervals_that_contain_the_estimate(report):
+    rep, _ = report
+    item = rep.items[0]
+    pts = [k for k in item.numbers if k.startswith("point ") and k.endswith(" pf")]
+    assert pts, "the quick run computes the car's dry dynamic points"
+    for k in pts:
+        stem = k[:-3]
+        assert item.numbers[stem + " lo"] <= item.numbers[k] <= item.numbers[stem + " hi"]
+
+
+def test_rail_form_agrees_with_conditional_monte_carlo_of_the_same_model(report):
+    rep, _ = report
+    item = rep.items[KEYS.index("rail_form_ls")]
+    for u0 in (18.0, 20.0, 22.0):
+        form = item.numbers[f"form curve inner {u0:g}"]
+        mc, se = item.numbers[f"mc curve inner {u0:g}"], item.numbers[f"mc curve inner {u0:g} se"]
+        assert abs(form - mc) < 4.0 * se + 0.05 * mc
+
+
+def test_not_computed_items_say_why(report):
+    rep, _ = report
+    accel = rep.items[KEYS.index("rail_accel")]
+    assert not accel.numbers
+    assert "Not computed" in accel.lines[0] and "constant speed" in accel.lines[0]
+
+
+@pytest.mark.skipif(not DISSERTATION.exists(), reason="dissertation text not in this checkout")
+def test_published_numbers_are_the_dissertations():
+    text = DISSERTATION.read_text()
+    lines = text.splitlines()
+    assert "approximately 28 m/s and 21 m/s" in lines[2657]
+    assert "u_0 = 15$ m/s" in lines[2780] and "level of 2×10^{-2}" in lines[2780]
+    assert "u_0 = 13.5$ m/s" in lines[2788]
+    table = [line for line in lines[2508:2516] if line.startswith("| P_f |")][0]
+    for p in fidelity.TABLE61_PF:
+        mant, exp = f"{p:.2e}".split("e")
+        assert f"{mant}×10^{{{int(exp)}}}" in table
