@@ -811,9 +811,12 @@ def item_table61(catalogue, cfg, progress):
         mc, se = ls.conditional_mc(cfg.rail_mc_samples, np.random.default_rng(
             np.random.SeedSequence([cfg.seed, 64])))
         p_flex = float(tail(max(u_flex - u0, 0.0) / ls.sigma))
+        # the critical total wind that would give table 6.1's P_f under the project's gust
+        # amplitude model (one critical wind, A half-normal with sigma_u' of eq. 2.76)
+        implied = u0 + ls.sigma * float(normalised_amplitude().isf(TABLE61_PF[k]))
         rows.append([fmt(u0), f"{TABLE61_PF[k]:.2e}", it.num(f"rigid {u0:g}", mc),
-                     it.num(f"flex {u0:g}", p_flex), f"{TABLE61_TURB[k]:.2e}",
-                     "not computed"])
+                     it.num(f"flex {u0:g}", p_flex), it.num(f"implied {u0:g}", implied),
+                     f"{TABLE61_TURB[k]:.2e}", "not computed"])
     it.lines.append(f"Project: rigid quasi-static model with coefficient scatter (conditional MC, "
                     f"{cfg.rail_mc_samples} samples, one seed for all u0) and the multibody "
                     f"coach's static equilibrium with nominal coefficients (critical total wind "
@@ -821,7 +824,16 @@ def item_table61(catalogue, cfg, progress):
                     "included), gust amplitude half-normal (eq. 2.74-2.76) at 4.6 m:")
     it.lines.append("")
     it.lines += _md_table(["u0 (m/s)", "table 6.1 P_f", "rigid + scatter", "flexible nominal",
-                           "table 6.1 P_f,turb", "project with turbulence"], rows)
+                           "critical total wind implied by P_f (m/s)", "table 6.1 P_f,turb",
+                           "project with turbulence"], rows)
+    spread = [it.numbers[f"implied {u:g}"] for u in TABLE61_U0]
+    it.lines += ["", "The implied column inverts table 6.1's P_f under the project's amplitude "
+                 "model (P = 2 Phi(-(u_c - u0) / sigma_u'), eq. 2.74-2.76 at 4.6 m): one coach "
+                 "with one critical wind would give one number; it runs from "
+                 f"{fmt(min(spread))} to {fmt(max(spread))} m/s, so the dissertation's P_f "
+                 "rises more slowly with u0 than any single-critical-wind model with this "
+                 "sigma_u' can: the dissertation's scatter (gust amplitude, its coefficient "
+                 "distributions) must be wider than the project's."]
     it.lines += ["", "With turbulence: **not computed**: the project's limit states use a "
                  "deterministic 1-cos gust on the mean wind; the constrained stochastic gust "
                  "on NONAR turbulence (eq. 2.59-2.64) is not yet in any limit state.  With "
@@ -884,14 +896,21 @@ def item_morris(catalogue, cfg, progress):
 
 # ------------------------------------------------------------------------ the report
 def _surfaces(surfaces_dir):
-    folder = Path(surfaces_dir) if surfaces_dir else \
-        Path(__file__).resolve().parents[2] / "config" / "surfaces"
+    if surfaces_dir:
+        folder = Path(surfaces_dir)
+    else:
+        # once the shipped default is the dynamic model (issue 10, item 5) the quasi-static
+        # surfaces live in config/surfaces/quasi_static/
+        folder = Path(__file__).resolve().parents[2] / "config" / "surfaces"
+        if (folder / "quasi_static").is_dir():
+            folder = folder / "quasi_static"
     out = {}
     for n in ORDER_CLASSES + ("train",):
         out[n] = load_surface(folder / f"{n}.npz")
         if out[n].metadata.get("model") != "quasi-static":
             raise ValueError(f"{folder / (n + '.npz')}: the report compares the quasi-static "
-                             f"surfaces, this one is {out[n].metadata.get('model')!r}")
+                             f"surfaces, this one is {out[n].metadata.get('model')!r}; give "
+                             "--surfaces FOLDER of quasi-static ones")
     return out, folder
 
 
