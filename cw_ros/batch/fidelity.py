@@ -332,6 +332,18 @@ def item_car(surfaces, catalogue, cfg, progress):
                            f"quasi-static u0 (m/s, at {z:g} m)", "quasi-static at 10 m",
                            f"dynamic u0 (m/s, at {z:g} m) [95 % range]", "dynamic at 10 m"],
                           rows)
+    between = []
+    for (cond, level, published), row in zip(cases, rows):
+        for model, key in (("quasi-static", f"qs {cond} {level:g}"),
+                           ("dynamic", f"dyn {cond} {level:g}")):
+            low, high = it.numbers.get(key, math.nan), it.numbers.get(key + " at 10 m", math.nan)
+            if math.isfinite(low) and math.isfinite(high):
+                between.append((f"{model} {cond} {level:g}", low <= published <= high))
+    inside = [name for name, ok in between if ok]
+    it.lines += ["", f"The published value lies between the project's value at {z:g} m and the "
+                 f"same wind at 10 m for {len(inside)} of {len(between)} cases"
+                 + (f" ({', '.join(inside)})" if inside else "")
+                 + ": within that range the height convention alone decides the comparison."]
     it.lines.append("")
     it.lines += _dyn_points_lines(it)
     it.summary = ("1e-2: 28 dry, 21 wet", f"{rows[0][3]} dry, {rows[1][3]} wet",
@@ -484,17 +496,27 @@ def item_ordering(surfaces, catalogue, cfg, figures, progress):
     it.lines += ["", "The dissertation's statements checked on the quasi-static order:", ""]
     it.lines += [f"- {text}: **{'yes' if ok else 'no'}**" for text, ok in checks]
     agree = int(sum(ok for _, ok in checks))
+    top = drows[0][1].split(", ")[:2]
     it.summary = ("see statements", f"{it.num('statements agreeing', agree)} of {len(checks)} "
                   "statements hold",
-                  "ranking at u0 = 20 m/s (table)")
+                  "dry, u0 = 20 m/s: " + ", ".join(t.rsplit(" ", 1)[0] for t in top)
+                  + " most sensitive")
     van = catalogue["van"].parameters
-    it.why = ("The van is far too sensitive in the project: table A.2 puts its centre of "
-              f"gravity {fmt(van['cg_to_front_axle'])} m behind the front axle of a "
-              f"{fmt(van['cg_to_front_axle'] + van['cg_to_rear_axle'])} m wheelbase, and it is "
-              "unladen (table A.2); its coefficients are estimates.  The bus has estimated "
-              "coefficients and comes out least sensitive of the high-sided classes.  The "
-              "quasi-static model has no driver and no yaw; the dissertation found the truck "
-              "most sensitive at 30 deg with its dynamic model.")
+    d60 = orders["dry60"]
+    why = []
+    if d60[0] == "van":
+        why.append("The van is the most sensitive class in the project, against the "
+                   "dissertation's truck and light trailer: table A.2 puts its centre of "
+                   f"gravity {fmt(van['cg_to_front_axle'])} m behind the front axle of a "
+                   f"{fmt(van['cg_to_front_axle'] + van['cg_to_rear_axle'])} m wheelbase, so "
+                   "the front axle's windward wheel carries little load, and the van is "
+                   "unladen; its coefficients are estimates.")
+    if d60[-1] == "bus":
+        why.append("The bus, with estimated coefficients, comes out the least sensitive class "
+                   "(below the car), where the dissertation has the car far below all others.")
+    why.append("The quasi-static model has no driver and no yaw dynamics; the dissertation's "
+               "order comes from its dynamic models.")
+    it.why = "  ".join(why)
     return it
 
 
@@ -580,7 +602,14 @@ def item_truck_angle(catalogue, cfg, figures, progress):
     grid = ", ".join(f"{a:g}" for a in cfg.dyn_angles_deg)
     it.summary = ("worst at 30 deg", f"worst at {fmt(worst)} deg",
                   f"worst at {fmt(dworst)} deg (of {grid})")
-    it.why = ("The quasi-static loads follow the relative wind: a wind from ahead raises the "
+    off = [m for m, w in (("quasi-static", worst), ("dynamic", dworst)) if w > 0.0]
+    at30 = [m for m, w in (("quasi-static", worst), ("dynamic", dworst)) if w == 30.0]
+    agree = (f"Off 0 deg with wind from ahead, as in the dissertation, in the "
+             f"{' and the '.join(off)} model (quasi-static {fmt(worst)} deg, dynamic "
+             f"{fmt(dworst)} deg; at 30 deg: {', '.join(at30) or 'neither'}).  ") if off else \
+        "The project finds the worst angle at 0 deg, against the dissertation's 30 deg.  "
+    it.why = (agree + "The quasi-static loads follow the relative wind: a wind from ahead "
+              "raises the "
               "relative speed while it turns the yaw angle away from 90 deg, so the worst angle "
               "is where the truck's side-force and rolling-moment curves (estimates, "
               "cw_ros.aero.coefficients) times the relative dynamic pressure peak.  The "
