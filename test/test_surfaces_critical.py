@@ -117,3 +117,4 @@ def test_command_prints_the_table_and_writes_csv_and_markdown(tmp_path, capsys):
 def test_command_rejects_a_probability_outside_0_1(capsys):
     with pytest.raises(SystemExit):
         main(["surfaces", "critical", "--probabilities", "1.5"])
+    assert "P_G level must be in (0, 1], got '1.5'" in capsys.readouterr().err

@@ -92,9 +92,13 @@ def default_surface_files():
 
 
 def _probability(text):
-    value = float(text)
+    import argparse
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
     if not (math.isfinite(value) and 0.0 < value <= 1.0):
-        raise ValueError(f"must be in (0, 1], got {text!r}")
+        raise argparse.ArgumentTypeError(f"P_G level must be in (0, 1], got {text!r}")
     return value
 
 
