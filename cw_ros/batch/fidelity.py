@@ -351,7 +351,8 @@ def item_car(surfaces, catalogue, cfg, progress):
     it.why = (f"The project's u0 is the mean at the car's reference height ({z:g} m); at 10 m "
               "the same wind reads higher (columns 'at 10 m'); the dissertation does not say "
               "at which height its u0 is.  The car's aerodynamic coefficients are estimates "
-              "(cw_ros.aero.coefficients) and its friction and mass are those of table A.1; "
+              "(cw_ros.aero.coefficients); its mass is table A.3's and the friction 0.9 / 0.5 of "
+              "section 4.1; "
               "the quasi-static model has no driver and counts sideslip on the friction limit, "
               "the dynamic one uses a deterministic 1-cos gust (no turbulence) and the driver.")
     return it
@@ -870,11 +871,11 @@ def item_table61(catalogue, cfg, progress):
                  "samples (too slow for this report)."]
     it.summary = ("P_f 2.55e-3 at 16 m/s", f"{rows[2][2]} (rigid), {rows[2][3]} (flexible) "
                   "at 16 m/s", "turbulence not computed")
-    it.why = ("The dissertation's coach (its Adams/SIMPACK model, coefficients from ref. [202]) "
-              "is not reproduced exactly: the project's train coefficients are estimates and "
-              "its multibody coach is a five-mass roll-plane model (cw_ros.vehicles."
-              "rail_vehicle); both the rigid and the flexible model use the quasi-steady load "
-              "at the gust's peak, i.e. a long gust.")
+    it.why = ("The dissertation's coach (its multibody model in Adams, line 2481) is not "
+              "reproduced exactly: the project's train coefficients are estimates and its "
+              "multibody coach is a reduced model in the lateral-vertical-roll plane (body and "
+              "one lumped running gear, cw_ros.vehicles.rail_vehicle); both the rigid and the "
+              "flexible model use the quasi-steady load at the gust's peak, i.e. a long gust.")
     return it
 
 
