@@ -130,7 +130,10 @@ class Doc:
         return out
 
     def headings(self):
-        """GitHub's anchors of the headings (lower case, punctuation dropped, spaces to -)."""
+        """GitHub's anchors of the headings (lower case, punctuation dropped, spaces to -)
+
+        and the ids of explicit ``<a id>`` anchors.
+        """
         anchors, seen, in_fence = set(), {}, False
         for line in self.text.split("\n"):
             if line.startswith("```"):
@@ -140,6 +143,8 @@ class Doc:
                 n = seen.get(slug, 0)
                 seen[slug] = n + 1
                 anchors.add(slug if n == 0 else f"{slug}-{n}")
+            elif not in_fence:   # explicit HTML anchors (<a id="name"></a>) are targets too
+                anchors.update(re.findall(r'<a\s+(?:id|name)="([^"]+)"', line))
         return anchors
 
 
