@@ -113,9 +113,14 @@ class WindStatsNode(Node):
             self._accepted_since[anemometer_id] += 1
             self.received[anemometer_id] += 1
             gap = stats.stamp - previous
-            typical = self._typical_interval(anemometer_id)
-            if typical > 0 and gap > 1.5 * typical:
-                self.missing[anemometer_id] += int(round(gap / typical)) - 1
+            recent = self._intervals[anemometer_id]
+            # the median only when the gap could exceed 1.5 x the median: the median is never
+            # below the smallest interval, so a gap within 1.5 x that cannot count (the same
+            # counts, without a sort of 64 intervals on every one of 1000 samples/s)
+            if len(recent) >= 8 and gap > 1.5 * min(recent):
+                typical = self._typical_interval(anemometer_id)
+                if typical > 0 and gap > 1.5 * typical:
+                    self.missing[anemometer_id] += int(round(gap / typical)) - 1
             if gap > 0:     # the median shrugs off a gap and follows a real change of rate
                 self._intervals[anemometer_id].append(gap)
         else:
@@ -157,9 +162,11 @@ class WindStatsNode(Node):
     def _publish(self, emitted):
         for anemometer_id, time, snapshot in emitted:
             msg = statistics_message(self.site.site_id, anemometer_id, snapshot, time)
-            self.publisher.publish(msg)
+            # the local listeners first (bringup's wind_warning): the decision the signs act on
+            # does not wait for the DDS write of the statistics (same message, same order)
             for listener in self.local_listeners:
                 listener(msg)
+            self.publisher.publish(msg)
 
     def on_diagnostics(self):
         """Rate, age and rejections of every sensor."""

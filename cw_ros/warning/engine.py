@@ -133,6 +133,9 @@ class DecisionEngine:
         # not on the time, so an update re-assesses only the anemometers whose snapshot is new:
         # with 20 anemometers a burst of 20 statistics costs 20 x 6 assessments, not 20 x 120.
         self._assessed = {}
+        # per anemometer: (snapshot, angles) -- the angles depend on the snapshot's direction
+        # and the site only, so they too are computed once per new snapshot, not per update
+        self._angled = {}
 
     @property
     def policy_name(self):
@@ -189,7 +192,12 @@ class DecisionEngine:
         """
         now = float(now)
         valid, notes = self._valid_anemometers(now, statistics)
-        angles = {a.id: self._angles(s) for a, s in valid}
+        angles = {}
+        for a, s in valid:
+            cached = self._angled.get(a.id)
+            if cached is None or cached[0] is not s:
+                cached = self._angled[a.id] = (s, self._angles(s))
+            angles[a.id] = cached[1]
         vehicles, changed = [], False
         best = None  # ((level, mean), snapshot, alpha) of the deciding anemometer
         for c in self.site.classes:
