@@ -62,8 +62,11 @@ def test_one_step_rise_probability_equals_the_closed_form():
     """With one grid step the rise is one Gaussian step: P = 1 - Phi((ln r - m) / sd), with
     m the fitted one-step mean and sd^2 = s^2 + x' Cov(a) x (innovation plus the coefficients'
     sampling spread).  Reference: scipy.stats.norm; tolerance four Monte Carlo errors."""
+    # calibration=(): the raw Monte Carlo probability is what the closed form gives (the
+    # recalibration on top is checked by its own test below)
     settings = ForecastSettings(period=600.0, step=600.0, horizons=(600.0,), max_horizon=600.0,
-                                history=600.0 * 400, min_points=30, n_paths=20000, seed=3)
+                                history=600.0 * 400, min_points=30, n_paths=20000, seed=3,
+                                calibration=())
     f = _wyoming_forecaster(settings)
     rng = np.random.default_rng(11)
     y, dy = math.log(11.0), [0.0, 0.0]
@@ -89,7 +92,8 @@ def test_one_step_rise_probability_equals_the_closed_form():
 
 def test_lifting_needs_the_hold_time_below_the_level():
     """A steady wind far below every threshold lifts a CLOSED class after exactly hold_time."""
-    settings = ForecastSettings(n_paths=50, min_points=30)
+    # calibration=(): the raw model, whose rise probability far below every threshold is 0
+    settings = ForecastSettings(n_paths=50, min_points=30, calibration=())
     f = _wyoming_forecaster(settings)
     rng = np.random.default_rng(2)
     for k in range(120):
@@ -101,6 +105,28 @@ def test_lifting_needs_the_hold_time_below_the_level():
     assert van.rise_probability == (0.0, 0.0, 0.0)
     assert van.lift_time == van.lift_time_lower == van.lift_time_upper == f.site.hold_time
     assert van.lift_probability == 1.0
+
+
+def test_recalibration_is_the_stated_logistic_map_and_keeps_a_certain_zero():
+    """p' = expit(a + b logit p) (reference: scipy.special), p clipped to [1e-3, 1 - 1e-3];
+    a horizon without coefficients is left as it is; a class that cannot rise keeps 0."""
+    from scipy.special import expit, logit
+    settings = ForecastSettings(calibration=((600.0, -0.7, 0.6), (1800.0, 0.2, 0.8)))
+    for p in (0.0, 1e-4, 0.03, 0.5, 0.9, 1.0):
+        q = min(max(p, 1e-3), 1 - 1e-3)
+        assert settings.recalibrate(600.0, p) == pytest.approx(expit(-0.7 + 0.6 * logit(q)))
+        assert settings.recalibrate(1800.0, p) == pytest.approx(expit(0.2 + 0.8 * logit(q)))
+        assert settings.recalibrate(3600.0, p) == p
+    with pytest.raises(ValueError, match="calibration"):
+        ForecastSettings(calibration=((600.0, 0.0, -1.0),))
+    f = _wyoming_forecaster(ForecastSettings(n_paths=50, min_points=30,
+                                             calibration=((600.0, 3.0, 0.5),)))
+    for k in range(120):
+        for a in ("pier4_mast", "abutment_west"):
+            f.add_statistics(a, snapshot(k * 60.0, 30.0 + 0.01 * (k % 3)))
+    for c in f.site.class_names:
+        f.set_level(c, 3)
+    assert all(c.rise_probability == (0.0, 0.0, 0.0) for c in f.forecast(119 * 60.0).classes)
 
 
 def test_forecasts_wait_for_the_inputs_of_their_time_and_ignore_arrival_order():

@@ -11,14 +11,30 @@ same forecasts offline.  A bad message is counted and never fatal.
 
 from cw_msgs.msg import WarningForecast, WindStatistics, WindWarning
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from cw_ros.messages import stamp_seconds, snapshot_from_statistics
-from cw_ros.nodes.common import (STATISTICS_QOS, WARNING_QOS, StartupError, declare,
+from cw_ros.nodes.common import (WARNING_QOS, StartupError, declare,
                                  fill_rclpy, resolve_config_path, spin_node)
 from cw_ros.warning.chain import build_monitor
 from cw_ros.warning.forecast import (ForecastScheduler, ForecastSettings, WarningForecaster,
                                      forecast_fields)
 from cw_ros.wind.statistics import WindSnapshot
+
+
+#: The forecaster's inputs: every message, in order.  A forecast takes a second or more of
+#: Monte Carlo while the inputs keep arriving (an accelerated replay: hundreds per second);
+#: with the warning topic's own depth 1 a level change followed by a heartbeat before the
+#: executor took it was lost (the level then applied at the heartbeat's later stamp), and
+#: depth 200 of the statistics overflowed the same way -- the live forecasts then differed from
+#: the offline ones.  Reliable and TRANSIENT_LOCAL (the latched warning of a node that started
+#: first), deep enough for a long computation at any replay rate used here.
+INPUT_QOS = QoSProfile(depth=100000, history=HistoryPolicy.KEEP_LAST,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATISTICS_INPUT_QOS = QoSProfile(depth=100000, history=HistoryPolicy.KEEP_LAST,
+                                  reliability=ReliabilityPolicy.RELIABLE,
+                                  durability=DurabilityPolicy.VOLATILE)
 
 
 class WarningForecastNode(Node):
@@ -73,8 +89,8 @@ class WarningForecastNode(Node):
         self.scheduler = ForecastScheduler(self.forecaster)
         self.publisher = self.create_publisher(WarningForecast, forecast_topic, WARNING_QOS)
         self.create_subscription(WindStatistics, statistics_topic, self.on_statistics,
-                                 STATISTICS_QOS)
-        self.create_subscription(WindWarning, warning_topic, self.on_warning, WARNING_QOS)
+                                 STATISTICS_INPUT_QOS)
+        self.create_subscription(WindWarning, warning_topic, self.on_warning, INPUT_QOS)
         self.published = 0
         self.rejected = 0
 

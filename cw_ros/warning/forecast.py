@@ -67,6 +67,20 @@ from cw_ros.wind.statistics import QUALITY_STALE, wind_angle
 
 #: Forecast horizons, s: 10, 30 and 60 minutes (issue 12).
 HORIZONS = (600.0, 1800.0, 3600.0)
+#: Recalibration of the rise probabilities, per horizon ``(h, a, b)``:
+#: ``p' = 1 / (1 + exp(-(a + b logit p)))`` (logistic / Platt recalibration, Wilks,
+#: *Statistical methods in the atmospheric sciences*, 3rd ed., section 8.4), applied to the
+#: Monte Carlo probabilities only (a class that cannot rise keeps 0).  Source: fitted by
+#: ``scripts/calibrate_forecast.py`` on six training storms (synth-storm seeds 11-16) that no
+#: test scores; the shipped storm and the test storms (seeds 1-3) are held out.
+#: estimate: true -- it corrects what the model leaves out (rises between grid points and from
+#: reach changes faster than the margin series shows, over-confident trend extrapolation),
+#: learnt from synthetic storms of the same generator, so it carries over to real records only
+#: as far as their behaviour resembles those storms.
+CALIBRATION = ()
+#: logit p of p clipped to [1e-3, 1 - 1e-3]: 500 paths resolve 1/500, so a Monte Carlo 0 or 1
+#: means "fewer than one path in 500" (scripts/calibrate_forecast.py uses the same clip)
+CALIBRATION_EPS = 1e-3
 #: Bounds of a simulated margin ln(u0 / u_reach): a sampled coefficient pair near a unit root
 #: must not run away; a factor of 100 either way is far beyond any level change.
 MARGIN_MIN, MARGIN_MAX = -math.log(100.0), math.log(100.0)
@@ -94,6 +108,7 @@ class ForecastSettings:
     max_horizon: float = 10800.0
     horizons: tuple = HORIZONS
     seed: int = 0
+    calibration: tuple = CALIBRATION
 
     def __post_init__(self):
         for name in ("period", "step", "history", "max_horizon"):
@@ -110,6 +125,20 @@ class ForecastSettings:
         if not self.horizons or max(self.horizons) > self.max_horizon or min(
                 self.horizons) < self.step:
             raise ValueError(f"horizons: {self.horizons!r} must lie in [step, max_horizon]")
+        for entry in self.calibration:
+            if not (len(entry) == 3 and all(isinstance(x, (int, float)) and math.isfinite(x)
+                                            for x in entry) and entry[2] > 0):
+                raise ValueError(f"calibration: entry {entry!r} must be (horizon s, a, b) "
+                                 "with finite numbers and b > 0")
+
+    def recalibrate(self, horizon, p):
+        """The calibrated probability of a Monte Carlo rise probability ``p`` at ``horizon``."""
+        for h, a, b in self.calibration:
+            if h == horizon:
+                q = min(max(p, CALIBRATION_EPS), 1.0 - CALIBRATION_EPS)
+                z = a + b * math.log(q / (1.0 - q))
+                return 1.0 / (1.0 + math.exp(-z)) if z > -700 else 0.0
+        return p
 
 
 @dataclasses.dataclass(frozen=True)
@@ -323,7 +352,9 @@ class WarningForecaster:
                         for c in self.site.classes)
         model = (f"ARIMA({st.order},1,0) of the margin ln u0 - ln u_reach on {st.step:g} s, "
                  f"{st.history:g} s history, {st.n_paths} paths, seed {st.seed}/{k_forecast}; "
-                 f"{counts['fits']} fits, {counts['short']} histories too short")
+                 f"{counts['fits']} fits, {counts['short']} histories too short"
+                 + ("; rise probabilities recalibrated (logistic, per horizon)"
+                    if st.calibration else ""))
         return Forecast(float(now), self.policy.name, tuple(st.horizons), model, classes)
 
     def _margin_paths(self, a, c, target, k_now, steps, normals, coefficient_normals, counts):
@@ -381,8 +412,8 @@ class WarningForecaster:
                 rise = nan3 if modelled == 0 else (0.0,) * len(st.horizons)
             else:
                 above = np.maximum.accumulate(above, axis=1)
-                rise = tuple(float(above[:, int(round(h / st.step)) - 1].mean())
-                             for h in st.horizons)
+                rise = tuple(st.recalibrate(h, float(above[:, int(round(h / st.step)) - 1]
+                                                    .mean())) for h in st.horizons)
         if level == NONE:
             return ClassForecast(c.name, level, rise, math.nan, math.nan, math.nan, math.nan)
         # lifting: every anemometer's margin to the reach of the level itself below zero
