@@ -224,12 +224,12 @@ LIVE = dict(period=10.0, step=10.0, history=1200.0, min_points=10, n_paths=100,
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=(
-    "known race, issue 12 open: in about half the runs one live forecast near t = 910 s fits "
-    "24 series where the offline one fits 14 (the live forecaster sees an anemometer as valid "
-    "that the offline one does not); offline fast and step-by-step analyses agree, so the "
-    "difference is in the live node's view of the statistics. Runs and reports every time; "
-    "make it strict once the race is found."))
+# Was a non-strict xfail ("known race", about half the runs failed).  The cause found: the
+# node subscribed to wind_warning with the topic's depth 1, so a level change followed by a
+# heartbeat before the executor took it (a forecast computes for a while; at rate 100 a second
+# of sim time is 10 ms) was lost and the level applied at the later stamp.  The node now keeps
+# its inputs in full (cw_ros.nodes.warning_forecast.INPUT_QOS); 3 runs of 3 passed after it
+# with the machine at a load of 11-14 on 2 cores.
 def test_live_forecasts_equal_the_offline_ones(tmp_path, ros_workspace):
     """A 25-min synthetic storm replayed through bringup and warning_forecast (three
     processes, sim time): every WarningForecast received equals the offline forecast of the
