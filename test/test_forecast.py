@@ -210,7 +210,9 @@ def test_forecast_beats_persistence_at_30_min_on_every_storm(storm_backtest):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="not calibrated within the stated band at 30 min: "
                    "rises are under-forecast at p < 0.1 (observed 0.15) and over-forecast "
-                   "at p > 0.9 (observed 0.7); see README, Forecast")
+                   "at p > 0.9 (observed 0.7); see README, Forecast. A logistic "
+                   "recalibration fitted on other storms (scripts/calibrate_forecast.py) "
+                   "did not carry over to these: cw_ros.warning.forecast.CALIBRATION")
 def test_forecast_is_calibrated_at_30_min(storm_backtest):
     """Every reliability bin with >= 20 forecasts within the Wilson 95 % interval +- 0.1."""
     _, scores, _ = storm_backtest

@@ -70,13 +70,15 @@ HORIZONS = (600.0, 1800.0, 3600.0)
 #: Recalibration of the rise probabilities, per horizon ``(h, a, b)``:
 #: ``p' = 1 / (1 + exp(-(a + b logit p)))`` (logistic / Platt recalibration, Wilks,
 #: *Statistical methods in the atmospheric sciences*, 3rd ed., section 8.4), applied to the
-#: Monte Carlo probabilities only (a class that cannot rise keeps 0).  Source: fitted by
-#: ``scripts/calibrate_forecast.py`` on six training storms (synth-storm seeds 11-16) that no
-#: test scores; the shipped storm and the test storms (seeds 1-3) are held out.
-#: estimate: true -- it corrects what the model leaves out (rises between grid points and from
-#: reach changes faster than the margin series shows, over-confident trend extrapolation),
-#: learnt from synthetic storms of the same generator, so it carries over to real records only
-#: as far as their behaviour resembles those storms.
+#: Monte Carlo probabilities only (a class that cannot rise keeps 0); empty: none.
+#: Off, because it did not carry over.  ``scripts/calibrate_forecast.py`` fitted
+#: ((600, -1.1148, 0.6895), (1800, -0.535, 0.4), (3600, 1.9557, 0.9491)) on six 2-h training
+#: storms (synth-storm seeds 11-16); on the held-out shipped storm and test storms (seeds 1-3)
+#: it made the Brier score worse at 10 min (0.0657 -> 0.0713) and 60 min (0.0731 -> 0.1059),
+#: hardly better at 30 min (0.1702 -> 0.1666), and left 30 min outside the calibration band
+#: either way: the raw model's reliability is not a monotone function of p that one storm set
+#: shares with another (bins of p 0.14 say 0.37 on the held-out storms, 0.19 on the training
+#: ones).  Kept as a setting so that a site can apply one fitted to its own record.
 CALIBRATION = ()
 #: logit p of p clipped to [1e-3, 1 - 1e-3]: 500 paths resolve 1/500, so a Monte Carlo 0 or 1
 #: means "fewer than one path in 500" (scripts/calibrate_forecast.py uses the same clip)
