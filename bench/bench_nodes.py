@@ -22,7 +22,9 @@ Prints, in one run per configuration:
   previous one (the decisions the signs act on; heartbeats are not counted), n >= 100;
 - the DDS one-way baseline in the same run, under the same load: a WindSample from this
   process to the listener every 20 ms, stamped when published, from arrival;
-- CPU of the chain's process(es) (user + system from /proc, % of one core) and memory.
+- CPU of the chain's process(es) (user + system from /proc, % of one core) and memory, and
+  the CPU of the statistics and decisions alone (the same input through the same scheduler
+  and monitor in this process, no ROS): the rest is rclpy's per-message cost.
 
 Configurations: ``bringup`` (both nodes in one process, statistics handed over directly) and,
 the baseline a user would otherwise choose, ``wind_stats`` and ``wind_warning`` as two
@@ -188,6 +190,14 @@ def main():
     for label, launch in configurations:
         print(f"== {label}", flush=True)
         run(tmp, launch(), seconds)
+    # where the chain's CPU goes: the same input through the same scheduler and monitor in
+    # this process, without ROS (the rest of the chain's CPU is rclpy: take, deserialise,
+    # executor, publish)
+    cpu = time.process_time()
+    count_offline(30.0)
+    cpu = time.process_time() - cpu
+    print(f"statistics + decisions alone (no ROS, same input, 30 s): {100 * cpu / 30.0:.1f} % "
+          "of one core")
     print(f"uptime: {subprocess.run(['uptime'], capture_output=True, text=True).stdout.strip()}")
 
 
