@@ -144,6 +144,9 @@ class DecisionEngine:
         # with 20 anemometers a burst of 20 statistics costs 20 x 6 assessments, not 20 x 120.
         self._assessed = {}
         self._sections = SectionModel(site, self.policy) if site.sections else None
+        # per anemometer: (snapshot, angles) -- the angles depend on the snapshot's direction
+        # and the site only, so they too are computed once per new snapshot, not per update
+        self._angled = {}
 
     @property
     def policy_name(self):
@@ -200,7 +203,12 @@ class DecisionEngine:
         """
         now = float(now)
         valid, notes = self._valid_anemometers(now, statistics)
-        angles = {a.id: self._angles(s) for a, s in valid}
+        angles = {}
+        for a, s in valid:
+            cached = self._angled.get(a.id)
+            if cached is None or cached[0] is not s:
+                cached = self._angled[a.id] = (s, self._angles(s))
+            angles[a.id] = cached[1]
         vehicles, changed = [], False
         best = None  # ((level, mean), snapshot, alpha) of the deciding anemometer
         for c in self.site.classes:
