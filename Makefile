@@ -3,6 +3,9 @@ SHELL := /bin/bash
 PYTHON ?= python3.11
 VENV ?= .venv
 WS := source $(VENV)/bin/activate && source install/setup.bash
+# make test runs the test files on this many worker processes (pytest-xdist; a file's tests stay
+# together, so a module's expensive fixture is built once); 0: in this process, one at a time
+TEST_WORKERS ?= 2
 
 .PHONY: setup build test lint demo bench surfaces clean
 
@@ -17,7 +20,7 @@ lint: setup            ## ruff: pyflakes, pycodestyle, pep257 (numpy convention)
 
 test: setup            ## the linter, then the whole test suite with the workspace sourced
 	@echo "== lint (ruff)"; $(VENV)/bin/ruff check .; lint=$$?; \
-	echo "== tests (pytest)"; $(WS) && python -m pytest $(PYTEST_ARGS); tests=$$?; \
+	echo "== tests (pytest, $(TEST_WORKERS) workers)"; $(WS) && python -m pytest -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS); tests=$$?; \
 	if [ $$tests -ne 0 ] || [ $$lint -ne 0 ]; then \
 	    echo "make test: FAILED (ruff exit $$lint, pytest exit $$tests)"; exit 1; fi
 

@@ -37,8 +37,10 @@ def _claim_domain_id():
 
 
 _HELD = []
-# One DDS domain per pytest run, so that parallel runs on one machine do not hear each other.
-if "ROS_DOMAIN_ID" not in os.environ:
+# One DDS domain per pytest run, so that parallel runs on one machine do not hear each other;
+# under pytest-xdist (``make test`` runs the suite with ``-n``) one per worker process: a worker
+# inherits the controller's environment, so without this every worker would share one domain.
+if "ROS_DOMAIN_ID" not in os.environ or "PYTEST_XDIST_WORKER" in os.environ:
     os.environ["ROS_DOMAIN_ID"] = _claim_domain_id()
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
