@@ -47,9 +47,8 @@ def _weibull_mle(values, counts):
 
     k0 = math.pi / math.sqrt(6.0 * var_ln)  # std of ln u is pi / (k sqrt 6) for a Weibull
     try:
-        sol = optimize.root_scalar(g, x0=k0, fprime=True, method="newton", xtol=1e-13,
-                                   maxiter=100)
-        k = sol.root if sol.converged and sol.root > 0 else math.nan
+        k = newton(g, k0, xtol=1e-13, maxiter=100)
+        k = k if k > 0 else math.nan
     except (ArithmeticError, RuntimeError):
         k = math.nan
     if not math.isfinite(k):
@@ -63,6 +62,31 @@ def _weibull_mle(values, counts):
     w = np.dot(counts, np.exp(k * (centred - top))) / n
     b = math.exp(mean_ln + top + math.log(w) / k)
     return float(k), float(b)
+
+
+def newton(g, x0, xtol, maxiter):
+    """The root of ``g`` by Newton's method, iterated exactly as scipy's ``root_scalar``.
+
+    ``root_scalar(g, x0=x0, fprime=True, method="newton", xtol=xtol, maxiter=maxiter)``;
+    NaN where that call reports no convergence.  ``g(x)`` returns ``(f(x), f'(x))``.  The
+    same iterates in the same floating-point operations, so the root is bit-identical to
+    scipy's (a test compares them), without the ~0.3 ms of wrapper overhead per call that
+    made the Weibull refit the largest cost of a statistics snapshot.  Stops when ``f == 0``
+    (root ``x``), when ``f' == 0`` (no convergence), or when a step moves less than ``xtol``
+    (scipy's ``np.isclose(x_new, x, rtol=0, atol=xtol)``; root ``x_new``).
+    """
+    p0 = float(x0)
+    for _ in range(maxiter):
+        f, fprime = g(p0)
+        if f == 0:
+            return p0
+        if fprime == 0:
+            return math.nan
+        p = p0 - f / fprime
+        if p == p0 or abs(p - p0) <= xtol:   # np.isclose also calls equal infinities close
+            return float(p)
+        p0 = p
+    return math.nan
 
 
 def weibull_fit(speeds):
