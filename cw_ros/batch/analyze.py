@@ -26,6 +26,7 @@ from cw_ros.warning.chain import StatisticsSettings, build_monitor, build_schedu
 from cw_ros.messages import (LEVEL_NAMES, as_received, stamp_seconds, statistics_fields,
                              warning_fields)
 from cw_ros.warning.site import load_site
+from cw_ros.warning.skipping import SkippingMonitor
 
 HEARTBEAT_PERIOD = 1.0  # s, wind_warning's default heartbeat_period
 WIND_SAMPLE = "cw_msgs/msg/WindSample"
@@ -66,6 +67,8 @@ class AnalysisResult:
     recorded: int = 0     # warnings read from a recording (result_from_recording)
     wrong_type: dict = dataclasses.field(default_factory=dict)  # (topic, type) -> messages
     missing_surfaces: dict = dataclasses.field(default_factory=dict)  # class -> path
+    # policy -> (full engine evaluations, evaluations skipped as repeats; fast=True only)
+    evaluations: dict = dataclasses.field(default_factory=dict)
     _previous: dict = dataclasses.field(default_factory=dict, repr=False)
 
     @classmethod
@@ -184,9 +187,10 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
     plot : bool
         Write ``levels.png``.
     fast : bool
-        Skip the timer firings that are known to change nothing (module docstring); False
-        runs every tick and heartbeat of the node timers, for the tests that show both give
-        the same decisions.
+        Skip the timer firings that are known to change nothing (module docstring) and the
+        engine evaluations that repeat the last state (``cw_ros.warning.skipping``); False
+        runs every tick and heartbeat of the node timers and evaluates the engine on every
+        snapshot, for the tests that show both give the same decisions.
 
     Returns
     -------
@@ -197,6 +201,10 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
     monitors = {}
     for policy in policies:
         _, monitor = build_monitor(site, policy=policy, surfaces_dir=surfaces_dir)
+        if fast:   # the same engine, its evaluations that repeat the state skipped (exact)
+            missing = monitor.missing_surfaces
+            monitor = SkippingMonitor(monitor.engine, monitor.stale_after)
+            monitor.missing_surfaces = missing
         monitors[monitor.engine.policy_name] = monitor
     names = tuple(monitors)
     result = AnalysisResult.empty(site.site_id, names, site.class_names)
@@ -303,6 +311,8 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         if writer is not None:
             writer.close()
             result.outputs["bag"] = writer.path
+        result.evaluations = {p: (m.evaluated, m.skipped) for p, m in monitors.items()
+                              if isinstance(m, SkippingMonitor)}
     if out is not None:
         result.outputs["timeline"] = write_timeline(result, out / "timeline.txt")
         if plot:

@@ -41,6 +41,7 @@ car_trailer = ct, car_light_trailer = clt, train)::
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -93,6 +94,20 @@ class Assessment:
     # anemometer mean (m/s) at which the class reaches level 0..3 (the engine reads the one
     # above the published level, of the deciding anemometer: ``critical_wind_speed``)
     reach: tuple = (math.nan,) * 4
+
+
+class Raw(NamedTuple):
+    """What a policy's level rests on (``Assessment`` without the reason text and reach).
+
+    ``severity`` and ``speed_limit`` as in :class:`Assessment` (NaN when fail-safe);
+    ``detail``: the fail-safe reason, or the policy's own numbers for ``assess``.
+    """
+
+    level: int
+    fail_safe: bool
+    severity: float
+    speed_limit: float
+    detail: object
 
 
 class LazyReach:
@@ -158,6 +173,7 @@ class RiskPolicy:
 
     def __init__(self, site):
         self.site = site
+        self._speed_cache = None   # (snapshot, anemometer, surface terrain, (u0, factor))
 
     def _to_surface_speed(self, inputs, surface):
         anem, snap = inputs.anemometer, inputs.snapshot
@@ -175,35 +191,63 @@ class RiskPolicy:
         factor = max(1.0, (1.0 + PEAK_FACTOR * i_site) / (1.0 + PEAK_FACTOR * i_surface))
         return u_ref * factor, factor
 
+    def _surface_speed_of(self, inputs, surface):
+        """:meth:`_to_surface_speed`, remembered for the last snapshot, anemometer and terrain.
+
+        Every class of a site is assessed at the same snapshot in a row, and most surfaces
+        share their reference height and roughness: one conversion serves them all (a pure
+        function of those inputs and the site, so the cached value is the computed one).
+        """
+        key = (float(surface.metadata["reference_height"]),
+               float(surface.metadata["roughness_length"]))
+        cached = self._speed_cache
+        if (cached is not None and cached[0] is inputs.snapshot
+                and cached[1] is inputs.anemometer and cached[2] == key):
+            return cached[3]
+        value = self._to_surface_speed(inputs, surface)
+        self._speed_cache = (inputs.snapshot, inputs.anemometer, key, value)
+        return value
+
     def _to_anemometer_speed(self, u_surface, factor, inputs, surface):
         anem = inputs.anemometer
         z_ref = float(surface.metadata["reference_height"])
         u = u_surface / factor / self.site.shelter_factor
         return float(convert_height(u, z_ref, anem.height, anem.roughness_length))
 
-    def assess(self, inputs):
-        """Raw level of one class at one anemometer (see the class docstring)."""
-        site, surface, snap = self.site, inputs.surface, inputs.snapshot
+    def raw(self, inputs):
+        """The level alone: :class:`Raw` (level, fail-safe, severity, speed limit, detail).
+
+        What :meth:`assess` decides on, without its reason text and reach; the batch
+        analysis compares these between snapshots to skip evaluations that cannot change
+        (:mod:`cw_ros.warning.skipping`).  ``detail`` carries what :meth:`assess` needs to
+        finish the assessment (the fail-safe reason, or the interpolated numbers).
+        """
+        site, surface = self.site, inputs.surface
         if surface is None:
-            return Assessment(CLOSED, reason=f"no surface for class {inputs.vehicle_class}",
-                              fail_safe=True)
+            return Raw(CLOSED, True, math.nan, math.nan,
+                       f"no surface for class {inputs.vehicle_class}")
         cond = inputs.road_condition
         if cond not in surface.conditions:
-            return Assessment(CLOSED, fail_safe=True,
-                              reason=f"road condition {cond!r} not on the "
-                                     f"{inputs.vehicle_class} surface "
-                                     f"({', '.join(surface.conditions)})")
-        u0, factor = self._to_surface_speed(inputs, surface)
+            return Raw(CLOSED, True, math.nan, math.nan,
+                       f"road condition {cond!r} not on the {inputs.vehicle_class} surface "
+                       f"({', '.join(surface.conditions)})")
+        u0, factor = self._surface_speed_of(inputs, surface)
         v_ref = inputs.reference_speed
         angles = inputs.wind_angles or tuple(surface.wind_angle.tolist())
         # point queries one by one: the surfaces' scalar path is ~10x faster than a tiny batch
-        p, pu = np.array([surface.probability(u0, v_ref, float(a), cond) for a in angles]).T
-        decide = pu if site.use_upper_bound else p
-        worst = int(np.argmax(decide))
-        alpha, p_g, p_up, p_dec = angles[worst], float(p[worst]), float(pu[worst]), \
-            float(decide[worst])
+        pairs = [surface.probability(u0, v_ref, float(a), cond) for a in angles]
+        col = 1 if site.use_upper_bound else 0
+        worst = 0   # np.argmax over the column: the first maximum, or the first NaN
+        for i in range(1, len(pairs)):
+            best = pairs[worst][col]
+            if math.isnan(best):
+                break
+            if math.isnan(pairs[i][col]) or pairs[i][col] > best:
+                worst = i
+        alpha, p_g, p_up = angles[worst], float(pairs[worst][0]), float(pairs[worst][1])
+        p_dec = p_up if site.use_upper_bound else p_g
         if not math.isfinite(p_dec):
-            return Assessment(CLOSED, fail_safe=True, reason="P_G not finite (invalid input)")
+            return Raw(CLOSED, True, math.nan, math.nan, "P_G not finite (invalid input)")
         upper = site.use_upper_bound
         th = site.thresholds
         speed_limit = math.nan
@@ -217,6 +261,19 @@ class RiskPolicy:
                 level, speed_limit = RESTRICTED, min(v_max, v_ref)
             else:
                 level = CLOSED
+        return Raw(level, False, p_dec, speed_limit, (u0, factor, alpha, p_g, p_up))
+
+    def assess(self, inputs):
+        """Raw level of one class at one anemometer (see the class docstring)."""
+        raw = self.raw(inputs)
+        if raw.fail_safe:
+            return Assessment(CLOSED, reason=raw.detail, fail_safe=True)
+        site, surface, snap = self.site, inputs.surface, inputs.snapshot
+        cond, v_ref = inputs.road_condition, inputs.reference_speed
+        level, p_dec, speed_limit = raw.level, raw.severity, raw.speed_limit
+        u0, factor, alpha, p_g, p_up = raw.detail
+        upper = site.use_upper_bound
+        th = site.thresholds
         # anemometer means at which the class reaches ADVISORY, RESTRICTED, CLOSED; computed
         # when asked for (the engine reads one of them, of the deciding anemometer only)
         def reach_level(target):
@@ -383,16 +440,16 @@ class ThresholdPolicy:
         self.scheme = scheme
         self.name = scheme.name
 
-    def assess(self, inputs):
-        """Raw level of one class at one anemometer from the scheme's table."""
+    def raw(self, inputs):
+        """The level alone: :class:`Raw`, as :meth:`RiskPolicy.raw` (severity: the statistic)."""
         scheme, snap, cls = self.scheme, inputs.snapshot, inputs.vehicle_class
         if cls not in scheme.covers:
-            return Assessment(CLOSED, fail_safe=True,
-                              reason=f"{scheme.name}: scheme does not cover class {cls}")
+            return Raw(CLOSED, True, math.nan, math.nan,
+                       f"{scheme.name}: scheme does not cover class {cls}")
         value = float(getattr(snap, scheme.statistic))
         if not math.isfinite(value):
-            return Assessment(CLOSED, fail_safe=True,
-                              reason=f"{scheme.name}: {scheme.statistic} not available")
+            return Raw(CLOSED, True, math.nan, math.nan,
+                       f"{scheme.name}: {scheme.statistic} not available")
         icy = bool(scheme.steps_icy) and inputs.road_condition != "dry"
         steps = [s for s in (scheme.steps_icy if icy else scheme.steps) if cls in s.classes]
         level, limit = NONE, math.nan
@@ -401,6 +458,16 @@ class ThresholdPolicy:
             if hit and s.level >= level:
                 level = s.level
                 limit = s.speed_limit if s.level == RESTRICTED else math.nan
+        return Raw(level, False, value, limit, (icy, steps))
+
+    def assess(self, inputs):
+        """Raw level of one class at one anemometer from the scheme's table."""
+        scheme, snap = self.scheme, inputs.snapshot
+        raw = self.raw(inputs)
+        if raw.fail_safe:
+            return Assessment(CLOSED, fail_safe=True, reason=raw.detail)
+        level, value, limit = raw.level, raw.severity, raw.speed_limit
+        icy, steps = raw.detail
         # the statistic's value from which each level applies, as a mean wind
         to_mean = 1.0
         if scheme.statistic == "max_gust":
