@@ -58,11 +58,13 @@ def main():
           f"{t_rosbags / t_own:8.2f}")
     print(f"{'crosswind bags analyze (risk policy, no plot)':<46} {n / t_analyze:12.0f} "
           f"{t_rosbags / t_analyze:8.3f}")
-    evaluated, skipped = next(iter(result.evaluations.values()))
+    counts = next(iter(result.evaluations.values()))
     print(f"analyze covers {(result.end - result.start) / t_analyze:.0f} s of recorded storm per "
           f"wall second ({len(result.policies)} policy, "
-          f"{len(result.series['time'])} statistics snapshots: {evaluated} full engine "
-          f"evaluations, {skipped} skipped as repeats)")
+          f"{len(result.series['time'])} statistics snapshots: {counts['evaluated']} full engine "
+          f"evaluations, {counts['skipped']} skipped as repeats; class levels "
+          f"{counts['levels_proved']} proved by the bound, {counts['levels_computed']} "
+          "looked up)")
     if len(sys.argv) <= 1:
         archive()
 
@@ -100,8 +102,8 @@ def archive(years=2.0):
           f"{u.max():.1f} m/s), site demo_viaduct with one 10-min station:")
     print(f"  read {n / t_read:10.0f} samples/s; analyze {n / t_an:8.0f} samples/s "
           f"({t_an:.1f} s in all, ratio {t_read / t_an:.3f}); "
-          f"{sum(len(c) for c in result.changes.values())} level changes; engine "
-          f"evaluations {result.evaluations['risk'][0]}, skipped {result.evaluations['risk'][1]}")
+          f"{sum(len(c) for c in result.changes.values())} level changes; "
+          f"{result.evaluations['risk']}")
 
 
 if __name__ == "__main__":

@@ -71,8 +71,9 @@ def test_storm_with_dropouts_every_road_policy(tmp_path):
     fast = _compare(bag, site, ROAD_POLICIES, tmp_path)
     assert any(c.fail_safe for cs in fast.changes.values() for c in cs)    # dropouts bit
     assert any(c.level_to == 2 for c in fast.changes["risk"])             # a speed limit
-    evaluated, skipped = fast.evaluations["risk"]
-    assert skipped > 4 * evaluated
+    counts = fast.evaluations["risk"]
+    assert counts["skipped"] > 4 * counts["evaluated"]
+    assert counts["levels_proved"] > 0 and counts["levels_computed"] > 0   # both ways taken
 
 
 @pytest.mark.parametrize("stale_after", [300.0, 900.0])    # gaps beyond and within the limit
@@ -91,8 +92,8 @@ def test_ten_minute_archive_with_gaps_every_road_policy(tmp_path, stale_after):
     fast = _compare(bag, site, ROAD_POLICIES, tmp_path)
     assert sum(len(c) for c in fast.changes.values()) > 20
     if stale_after > 600.0:   # else every 10-min report is stale on arrival: nothing to skip
-        evaluated, skipped = fast.evaluations["wyoming"]
-        assert skipped > evaluated
+        counts = fast.evaluations["wyoming"]
+        assert counts["skipped"] > counts["evaluated"]
 
 
 def test_rail_site_risk_and_jr_east(tmp_path):

@@ -67,7 +67,7 @@ class AnalysisResult:
     recorded: int = 0     # warnings read from a recording (result_from_recording)
     wrong_type: dict = dataclasses.field(default_factory=dict)  # (topic, type) -> messages
     missing_surfaces: dict = dataclasses.field(default_factory=dict)  # class -> path
-    # policy -> (full engine evaluations, evaluations skipped as repeats; fast=True only)
+    # policy -> SkippingMonitor.counts (full and skipped engine evaluations; fast=True only)
     evaluations: dict = dataclasses.field(default_factory=dict)
     _previous: dict = dataclasses.field(default_factory=dict, repr=False)
 
@@ -311,7 +311,7 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         if writer is not None:
             writer.close()
             result.outputs["bag"] = writer.path
-        result.evaluations = {p: (m.evaluated, m.skipped) for p, m in monitors.items()
+        result.evaluations = {p: m.counts for p, m in monitors.items()
                               if isinstance(m, SkippingMonitor)}
     if out is not None:
         result.outputs["timeline"] = write_timeline(result, out / "timeline.txt")

@@ -40,9 +40,11 @@ and the node publishes a heartbeat with the current numbers.
 
 import math
 
+import numpy as np
+
 from cw_ros.messages import RESTRICTED
 from cw_ros.warning.monitor import WarningMonitor
-from cw_ros.warning.policies import Inputs
+from cw_ros.warning.policies import Inputs, RiskPolicy
 from cw_ros.wind.statistics import QUALITY_STALE
 
 
@@ -62,9 +64,24 @@ class SkippingMonitor(WarningMonitor):
         self.enabled = (getattr(site, "sections", None) is None
                         and callable(getattr(engine.policy, "raw", None)))
         self._key = None      # the raw key at the last full evaluation
+        # risk policy: class -> _LevelBound for the site's road condition (None: not risk)
+        self._bounds = None
+        if self.enabled and isinstance(engine.policy, RiskPolicy):
+            self._bounds = {c.name: _LevelBound(engine.surfaces[c.name], site,
+                                                engine.road_condition, c.reference_speed)
+                            for c in site.classes if c.name in engine.surfaces
+                            and engine.road_condition in engine.surfaces[c.name].conditions}
         self._raw = {}        # anemometer id -> (snapshot, road condition, {class: Raw})
         self.evaluated = 0
         self.skipped = 0
+
+    @property
+    def counts(self):
+        """Full evaluations, skipped ones, risk levels proved by the bound, levels looked up."""
+        bounds = (self._bounds or {}).values()
+        return {"evaluated": self.evaluated, "skipped": self.skipped,
+                "levels_proved": sum(b.proved for b in bounds),
+                "levels_computed": sum(b.computed for b in bounds)}
 
     def on_snapshot(self, anemometer_id, snapshot, now):
         """As :meth:`WarningMonitor.on_snapshot`; skips evaluations that repeat the state."""
@@ -121,15 +138,83 @@ class SkippingMonitor(WarningMonitor):
     def _raws(self, a, s, condition):
         """Class -> the policy's ``Raw`` at snapshot ``s`` of anemometer ``a``, once per snapshot.
 
-        The inputs are exactly those of the engine's ``_assess``.
+        The inputs are exactly those of the engine's ``_assess``.  Under the risk policy a
+        class whose level is NONE or ADVISORY far from both thresholds keeps its level without
+        a surface lookup when the bound of :class:`_LevelBound` proves it.
         """
         cached = self._raw.get(a.id)
         if cached is not None and cached[0] is s and cached[1] == condition:
             return cached[2]
         engine = self.engine
         angles = engine._angles(s)[0]
-        by_class = {c.name: engine.policy.raw(Inputs(c.name, c.reference_speed, a, s, angles,
-                                                     condition, engine.surfaces.get(c.name)))
-                    for c in engine.site.classes}
+        by_class = {}
+        for c in engine.site.classes:
+            inputs = Inputs(c.name, c.reference_speed, a, s, angles, condition,
+                            engine.surfaces.get(c.name))
+            bound = self._bounds.get(c.name) if self._bounds is not None else None
+            if bound is not None:
+                by_class[c.name] = bound.raw(engine.policy, a.id, inputs)
+            else:
+                by_class[c.name] = engine.policy.raw(inputs)
         self._raw[a.id] = (s, condition, by_class)
         return by_class
+
+
+class _LevelBound:
+    """Proves a risk level unchanged between two snapshots without the surface lookup.
+
+    The risk policy's level below RESTRICTED depends only on ``P_G`` against the advisory
+    and restricted thresholds.  ``log P_G`` is the multilinear interpolation of the surface's
+    log table, so at a fixed vehicle speed it is Lipschitz in ``u0`` and ``alpha_w`` with
+    the largest node-to-node slopes of the table, ``L_u`` and ``L_a`` (a convex combination
+    of node slopes never exceeds the largest).  Moving from a reference point, where ``P_G``
+    was computed exactly, to a new one changes ``log P_G`` of each carriageway's angle, and
+    so of their maximum, by at most ``L_u |du0| + L_a max |dalpha|``.  When that stays below
+    the reference's distance to both thresholds in log space (less 1e-9 for rounding), the
+    level is the reference's.  Only inside the grid (``u0`` up to the last node, where the
+    scalar path interpolates; above it the surface jumps to its above-range value), with the
+    same number of angles, and never for RESTRICTED or CLOSED (their speed limit and the
+    CLOSED test need the exact lookup).  ``proved`` and ``computed`` count both outcomes.
+    """
+
+    MARGIN = 1e-9   # log space; rounding of the interpolation and exp/log is ~1e-13
+
+    def __init__(self, surface, site, condition, reference_speed):
+        table = surface._log[surface.condition_index(condition), ..., int(site.use_upper_bound)]
+        u, v, a = (np.asarray(x, dtype=float) for x in surface._axes_list)
+        self.slope_u = float(np.max(np.abs(np.diff(table, axis=0)) / np.diff(u)[:, None, None]))
+        self.slope_a = float(np.max(np.abs(np.diff(table, axis=2)) / np.diff(a)[None, None, :]))
+        self.u_top, self.a_lo, self.a_hi = float(u[-1]), float(a[0]), float(a[-1])
+        self.usable = (math.isfinite(self.slope_u) and math.isfinite(self.slope_a)
+                       and float(v[0]) <= reference_speed <= float(v[-1]))
+        th = site.thresholds
+        self.log_thresholds = (math.log(th.advisory), math.log(th.restricted))
+        self.condition = condition
+        self._ref = {}     # anemometer id -> (u0, angles, log P_G, Raw)
+        self.proved = self.computed = 0
+
+    def _inside(self, u0, angles):
+        return (bool(angles) and math.isfinite(u0) and u0 <= self.u_top
+                and all(self.a_lo <= x <= self.a_hi for x in angles))
+
+    def raw(self, policy, anemometer_id, inputs):
+        """The policy's ``Raw`` for ``inputs``: proved from the reference, or computed."""
+        if not self.usable or inputs.road_condition != self.condition:
+            return policy.raw(inputs)
+        u0 = policy._surface_speed_of(inputs, inputs.surface)[0]
+        angles = inputs.wind_angles
+        ref = self._ref.get(anemometer_id)
+        if ref is not None and len(angles) == len(ref[1]) and self._inside(u0, angles):
+            change = (self.slope_u * abs(u0 - ref[0])
+                      + self.slope_a * max(abs(x - y) for x, y in zip(angles, ref[1])))
+            distance = min(abs(ref[2] - t) for t in self.log_thresholds)
+            if change + self.MARGIN < distance:
+                self.proved += 1
+                return ref[3]
+        raw = policy.raw(inputs)
+        self.computed += 1
+        if not raw.fail_safe and raw.level < RESTRICTED and self._inside(u0, angles):
+            self._ref[anemometer_id] = (u0, angles, math.log(raw.severity), raw)
+        else:
+            self._ref.pop(anemometer_id, None)
+        return raw
