@@ -76,8 +76,13 @@ def test_storm_with_dropouts_every_road_policy(tmp_path):
     assert counts["levels_proved"] > 0 and counts["levels_computed"] > 0   # both ways taken
 
 
-@pytest.mark.parametrize("stale_after", [300.0, 900.0])    # gaps beyond and within the limit
-def test_ten_minute_archive_with_gaps_every_road_policy(tmp_path, stale_after):
+# gaps beyond and within the limit; and the bench's site: the warning node's own stale limit
+# (10 s) far below the 10-min station's (900 s), so every report interval is a silence that
+# the heartbeats re-evaluate (and the skips must cover)
+@pytest.mark.parametrize("stale_after,station_stale_after", [(300.0, None), (900.0, None),
+                                                             (10.0, 900.0)])
+def test_ten_minute_archive_with_gaps_every_road_policy(tmp_path, stale_after,
+                                                        station_stale_after):
     rng = np.random.default_rng(4)
     t = 1.7e9 + np.arange(0.0, 3 * 86400.0, 600.0)
     t = np.delete(t, np.r_[100:104, 250:251, 330:335])       # gaps of 50, 20 and 60 min
@@ -88,12 +93,17 @@ def test_ten_minute_archive_with_gaps_every_road_policy(tmp_path, stale_after):
     bag = tmp_path / "archive"
     write_bag(bag, {"mast": (t, u, np.full(t.size, np.radians(90.0)), 1.5 * u)},
               {"mast": "/t/wind"})
-    site = write_site(tmp_path / "site.yaml", hold_time=1800.0, stale_after=stale_after)
+    extra = None if station_stale_after is None else {"anemometers": [
+        {"id": "mast", "topic": "/t/wind", "height": 10.0, "roughness_length": 0.05,
+         "stale_after": station_stale_after}]}
+    site = write_site(tmp_path / "site.yaml", hold_time=1800.0, stale_after=stale_after,
+                      extra=extra)
     fast = _compare(bag, site, ROAD_POLICIES, tmp_path)
     assert sum(len(c) for c in fast.changes.values()) > 20
-    if stale_after > 600.0:   # else every 10-min report is stale on arrival: nothing to skip
-        counts = fast.evaluations["wyoming"]
-        assert counts["skipped"] > counts["evaluated"]
+    if (station_stale_after or stale_after) > 600.0:   # else every report is stale on arrival
+        for policy in ("wyoming", "risk"):
+            counts = fast.evaluations[policy]
+            assert counts["skipped"] > counts["evaluated"], (policy, counts)
 
 
 def test_rail_site_risk_and_jr_east(tmp_path):

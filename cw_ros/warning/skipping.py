@@ -45,7 +45,6 @@ import numpy as np
 from cw_ros.messages import RESTRICTED
 from cw_ros.warning.monitor import WarningMonitor
 from cw_ros.warning.policies import Inputs, RiskPolicy
-from cw_ros.wind.statistics import QUALITY_STALE
 
 
 def _finite_or(x, default=-math.inf):
@@ -83,28 +82,22 @@ class SkippingMonitor(WarningMonitor):
                 "levels_proved": sum(b.proved for b in bounds),
                 "levels_computed": sum(b.computed for b in bounds)}
 
-    def on_snapshot(self, anemometer_id, snapshot, now):
-        """As :meth:`WarningMonitor.on_snapshot`; skips evaluations that repeat the state."""
-        previous = self.snapshots.get(anemometer_id)
-        self.snapshots[anemometer_id] = snapshot
-        self._data_now = max(self._data_now, now)
-        self._silent_beats = 0
-        if (self.decision is not None and previous is not None
-                and int(previous.quality) == int(snapshot.quality) == QUALITY_STALE
-                and self._data_now < self._deadline):
-            return self.decision, False
-        if self.enabled and self.decision is not None and self._data_now < self._deadline:
-            key, limits = self._raw_key(self._data_now)
+    def _evaluate(self, now):
+        """The engine's update at ``now``, or its known outcome (module docstring).
+
+        Both ways in, a snapshot (:meth:`on_snapshot`) and a heartbeat in silence
+        (:meth:`on_heartbeat`), come here: an update is skipped when the data time is before
+        the engine's deadline and the raw key equals the last full evaluation's.
+        """
+        if self.enabled and self.decision is not None and now < self._deadline:
+            key, limits = self._raw_key(now)
             if key == self._key:
                 states = self.engine._states
                 for name, limit in limits.items():   # what _decide_class sets on RESTRICTED
                     states[name].speed_limit = limit
-                self._deadline = self.engine.next_change(self._data_now, self.snapshots)
+                self._deadline = self.engine.next_change(now, self.snapshots)
                 self.skipped += 1
                 return self.decision, False
-        return self._evaluate(self._data_now)
-
-    def _evaluate(self, now):
         result = super()._evaluate(now)
         self.evaluated += 1
         if self.enabled:
