@@ -165,7 +165,8 @@ class _Timer:
 
 
 def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSettings(),
-            surfaces_dir=None, heartbeat_period=HEARTBEAT_PERIOD, plot=True, fast=True):
+            surfaces_dir=None, heartbeat_period=HEARTBEAT_PERIOD, plot=True, fast=True,
+            skip_repeats=None):
     """Analyse ``bag`` for the site in ``site_file`` under each policy; see the module docstring.
 
     Parameters
@@ -191,6 +192,10 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         engine evaluations that repeat the last state (``cw_ros.warning.skipping``); False
         runs every tick and heartbeat of the node timers and evaluates the engine on every
         snapshot, for the tests that show both give the same decisions.
+    skip_repeats : bool, optional
+        Skip the engine evaluations that repeat the last state (default: ``fast``); False
+        with ``fast=True`` is the timer jumps alone (the implementation before the skips),
+        the reference the skipping monitor is tested against.
 
     Returns
     -------
@@ -201,7 +206,8 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
     monitors = {}
     for policy in policies:
         _, monitor = build_monitor(site, policy=policy, surfaces_dir=surfaces_dir)
-        if fast:   # the same engine, its evaluations that repeat the state skipped (exact)
+        if fast if skip_repeats is None else skip_repeats:
+            # the same engine, its evaluations that repeat the state skipped (exact)
             missing = monitor.missing_surfaces
             monitor = SkippingMonitor(monitor.engine, monitor.stale_after)
             monitor.missing_surfaces = missing
