@@ -173,7 +173,7 @@ class RiskPolicy:
 
     def __init__(self, site):
         self.site = site
-        self._speed_cache = None   # (snapshot, anemometer, surface terrain, (u0, factor))
+        self._speed_cache = None   # (snapshot, anemometer, {surface terrain: (u0, factor)})
 
     def _to_surface_speed(self, inputs, surface):
         anem, snap = inputs.anemometer, inputs.snapshot
@@ -192,20 +192,21 @@ class RiskPolicy:
         return u_ref * factor, factor
 
     def _surface_speed_of(self, inputs, surface):
-        """:meth:`_to_surface_speed`, remembered for the last snapshot, anemometer and terrain.
+        """:meth:`_to_surface_speed`, remembered for the last snapshot and anemometer.
 
-        Every class of a site is assessed at the same snapshot in a row, and most surfaces
-        share their reference height and roughness: one conversion serves them all (a pure
-        function of those inputs and the site, so the cached value is the computed one).
+        Every class of a site is assessed at the same snapshot in a row, and classes whose
+        surfaces share a reference height and roughness share the conversion (a pure function
+        of those inputs and the site, so the remembered value is the computed one).
         """
         key = (float(surface.metadata["reference_height"]),
                float(surface.metadata["roughness_length"]))
         cached = self._speed_cache
-        if (cached is not None and cached[0] is inputs.snapshot
-                and cached[1] is inputs.anemometer and cached[2] == key):
-            return cached[3]
-        value = self._to_surface_speed(inputs, surface)
-        self._speed_cache = (inputs.snapshot, inputs.anemometer, key, value)
+        if cached is None or cached[0] is not inputs.snapshot or \
+                cached[1] is not inputs.anemometer:
+            cached = self._speed_cache = (inputs.snapshot, inputs.anemometer, {})
+        value = cached[2].get(key)
+        if value is None:
+            value = cached[2][key] = self._to_surface_speed(inputs, surface)
         return value
 
     def _to_anemometer_speed(self, u_surface, factor, inputs, surface):
