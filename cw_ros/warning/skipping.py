@@ -29,6 +29,14 @@ come from the policies' own :meth:`raw` step (the one ``assess`` decides on), so
 drift from the engine's; a test compares this monitor with the plain one on storms, dropouts
 and archives with gaps, change for change and number for number.
 
+Under the risk policy most of what is left is the surface lookup of every class at every new
+snapshot (to know its raw level).  :class:`_LevelBound` proves a NONE or ADVISORY level unchanged
+without the lookup when the wind moved too little since the last exact lookup to cross a
+threshold (a Lipschitz bound of the surface's log table; it reads the table and axes of
+:class:`cw_ros.surfaces.surface.Surface` and assumes its multilinear interpolation of
+``log P``: a change of that kernel must revisit the bound).  RESTRICTED and CLOSED are always
+looked up.
+
 Where the monitor cannot prove a skip it evaluates: a policy without a ``raw`` step, or a site
 with journey ``sections`` (``getattr(site, "sections", None)``; their journey probability
 combines several anemometers in ways this key does not cover) always takes the exact per-snapshot
