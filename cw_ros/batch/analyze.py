@@ -26,6 +26,7 @@ from cw_ros.warning.chain import StatisticsSettings, build_monitor, build_schedu
 from cw_ros.messages import (LEVEL_NAMES, as_received, stamp_seconds, statistics_fields,
                              warning_fields)
 from cw_ros.warning.site import load_site
+from cw_ros.warning.skipping import SkippingMonitor
 
 HEARTBEAT_PERIOD = 1.0  # s, wind_warning's default heartbeat_period
 WIND_SAMPLE = "cw_msgs/msg/WindSample"
@@ -66,6 +67,8 @@ class AnalysisResult:
     recorded: int = 0     # warnings read from a recording (result_from_recording)
     wrong_type: dict = dataclasses.field(default_factory=dict)  # (topic, type) -> messages
     missing_surfaces: dict = dataclasses.field(default_factory=dict)  # class -> path
+    # policy -> SkippingMonitor.counts (full and skipped engine evaluations; fast=True only)
+    evaluations: dict = dataclasses.field(default_factory=dict)
     _previous: dict = dataclasses.field(default_factory=dict, repr=False)
 
     @classmethod
@@ -162,7 +165,8 @@ class _Timer:
 
 
 def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSettings(),
-            surfaces_dir=None, heartbeat_period=HEARTBEAT_PERIOD, plot=True, fast=True):
+            surfaces_dir=None, heartbeat_period=HEARTBEAT_PERIOD, plot=True, fast=True,
+            skip_repeats=None):
     """Analyse ``bag`` for the site in ``site_file`` under each policy; see the module docstring.
 
     Parameters
@@ -184,9 +188,14 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
     plot : bool
         Write ``levels.png``.
     fast : bool
-        Skip the timer firings that are known to change nothing (module docstring); False
-        runs every tick and heartbeat of the node timers, for the tests that show both give
-        the same decisions.
+        Skip the timer firings that are known to change nothing (module docstring) and the
+        engine evaluations that repeat the last state (``cw_ros.warning.skipping``); False
+        runs every tick and heartbeat of the node timers and evaluates the engine on every
+        snapshot, for the tests that show both give the same decisions.
+    skip_repeats : bool, optional
+        Skip the engine evaluations that repeat the last state (default: ``fast``); False
+        with ``fast=True`` is the timer jumps alone (the implementation before the skips),
+        the reference the skipping monitor is tested against.
 
     Returns
     -------
@@ -197,6 +206,11 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
     monitors = {}
     for policy in policies:
         _, monitor = build_monitor(site, policy=policy, surfaces_dir=surfaces_dir)
+        if fast if skip_repeats is None else skip_repeats:
+            # the same engine, its evaluations that repeat the state skipped (exact)
+            missing = monitor.missing_surfaces
+            monitor = SkippingMonitor(monitor.engine, monitor.stale_after)
+            monitor.missing_surfaces = missing
         monitors[monitor.engine.policy_name] = monitor
     names = tuple(monitors)
     result = AnalysisResult.empty(site.site_id, names, site.class_names)
@@ -303,6 +317,8 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         if writer is not None:
             writer.close()
             result.outputs["bag"] = writer.path
+        result.evaluations = {p: m.counts for p, m in monitors.items()
+                              if isinstance(m, SkippingMonitor)}
     if out is not None:
         result.outputs["timeline"] = write_timeline(result, out / "timeline.txt")
         if plot:

@@ -1,0 +1,221 @@
+"""A warning monitor that skips the engine's evaluations known to repeat the last state.
+
+The batch analysis (``crosswind bags analyze``) evaluates the decision engine on every
+statistics snapshot, as ``wind_warning`` does: two anemometers at one snapshot per second are
+7 200 evaluations per hour of data, each assessing every class at the new snapshot and writing
+reason texts, critical wind speeds and numbers that nobody reads unless the decision changed
+(only changes are recorded).  :class:`SkippingMonitor` gives exactly the same decisions while
+doing the full evaluation only where the state can change.
+
+Why a skip is exact.  Between two evaluations the engine's state per class (wind level, hold
+timer, highest raw level while held, fail-safe raise, recovery timer, published level) changes
+only through (see :mod:`cw_ros.warning.engine`):
+
+- the raw level of the class: the highest level over the valid anemometers whose assessment is
+  not fail-safe, or "none usable" (then the fail-safe branch);
+- which anemometers are valid and whether each is OK or DEGRADED (the recovery rule);
+- time: a hold timer running out, a recovery completing, statistics ageing past
+  ``stale_after`` -- all of them no earlier than the engine's ``next_change`` deadline;
+- the speed limit of a RESTRICTED raw level (a number carried in the state and published
+  while the level is held).
+
+So when a new snapshot leaves every class's raw level and the valid anemometers with their
+qualities as they were at the last full evaluation, and the data time is before the deadline,
+every state transition of an update is the identity (the engine's transitions are idempotent
+for repeated inputs: ``_hold`` with the same raw level, ``_fail_safe``, ``_recovering`` with the
+same qualities) except the speed limit, which is set here as the engine would set it.  The
+skipped update would have reported "unchanged"; nothing is recorded for it.  The raw levels
+come from the policies' own :meth:`raw` step (the one ``assess`` decides on), so they cannot
+drift from the engine's; a test compares this monitor with the plain one on storms, dropouts
+and archives with gaps, change for change and number for number.
+
+Under the risk policy most of what is left is the surface lookup of every class at every new
+snapshot (to know its raw level).  :class:`_LevelBound` proves a NONE or ADVISORY level unchanged
+without the lookup when the wind moved too little since the last exact lookup to cross a
+threshold (a Lipschitz bound of the surface's log table; it reads the table and axes of
+:class:`cw_ros.surfaces.surface.Surface` and assumes its multilinear interpolation of
+``log P``: a change of that kernel must revisit the bound).  RESTRICTED and CLOSED are always
+looked up.
+
+Where the monitor cannot prove a skip it evaluates: a policy without a ``raw`` step, or a site
+with journey ``sections`` (``getattr(site, "sections", None)``; their journey probability
+combines several anemometers in ways this key does not cover) always takes the exact per-snapshot
+engine path.
+
+Not used by the live node: live, one evaluation per snapshot is cheap next to the DDS traffic,
+and the node publishes a heartbeat with the current numbers.
+"""
+
+import math
+
+import numpy as np
+
+from cw_ros.messages import RESTRICTED
+from cw_ros.warning.monitor import WarningMonitor
+from cw_ros.warning.policies import Inputs, RiskPolicy
+
+
+def _finite_or(x, default=-math.inf):
+    return x if math.isfinite(x) else default
+
+
+class SkippingMonitor(WarningMonitor):
+    """:class:`~cw_ros.warning.monitor.WarningMonitor` with exact skips (module docstring).
+
+    ``evaluated`` and ``skipped`` count full evaluations and skipped ones.
+    """
+
+    def __init__(self, engine, stale_after):
+        super().__init__(engine, stale_after)
+        site = engine.site
+        self.enabled = (getattr(site, "sections", None) is None
+                        and callable(getattr(engine.policy, "raw", None)))
+        self._key = None      # the raw key at the last full evaluation
+        # risk policy: class -> _LevelBound for the site's road condition (None: not risk)
+        self._bounds = None
+        if self.enabled and isinstance(engine.policy, RiskPolicy):
+            self._bounds = {c.name: _LevelBound(engine.surfaces[c.name], site,
+                                                engine.road_condition, c.reference_speed)
+                            for c in site.classes if c.name in engine.surfaces
+                            and engine.road_condition in engine.surfaces[c.name].conditions}
+        self._raw = {}        # anemometer id -> (snapshot, road condition, {class: Raw})
+        self.evaluated = 0
+        self.skipped = 0
+
+    @property
+    def counts(self):
+        """Full evaluations, skipped ones, risk levels proved by the bound, levels looked up."""
+        bounds = (self._bounds or {}).values()
+        return {"evaluated": self.evaluated, "skipped": self.skipped,
+                "levels_proved": sum(b.proved for b in bounds),
+                "levels_computed": sum(b.computed for b in bounds)}
+
+    def _evaluate(self, now):
+        """The engine's update at ``now``, or its known outcome (module docstring).
+
+        Both ways in, a snapshot (:meth:`on_snapshot`) and a heartbeat in silence
+        (:meth:`on_heartbeat`), come here: an update is skipped when the data time is before
+        the engine's deadline and the raw key equals the last full evaluation's.
+        """
+        if self.enabled and self.decision is not None and now < self._deadline:
+            key, limits = self._raw_key(now)
+            if key == self._key:
+                states = self.engine._states
+                for name, limit in limits.items():   # what _decide_class sets on RESTRICTED
+                    states[name].speed_limit = limit
+                self._deadline = self.engine.next_change(now, self.snapshots)
+                self.skipped += 1
+                return self.decision, False
+        result = super()._evaluate(now)
+        self.evaluated += 1
+        if self.enabled:
+            self._key = self._raw_key(now)[0]
+        return result
+
+    def _raw_key(self, now):
+        """What the engine's state transitions depend on at ``now``, and the RESTRICTED limits.
+
+        ``(valid anemometers with their quality, road condition, per class the raw level or
+        None when no valid anemometer can assess it)``, and class -> speed limit of the
+        deciding anemometer for the classes whose raw level is RESTRICTED.
+        """
+        engine = self.engine
+        valid, _ = engine._valid_anemometers(now, self.snapshots)
+        condition = engine.road_condition
+        per_anemometer = [self._raws(a, s, condition) for a, s in valid]
+        levels, limits = [], {}
+        for c in engine.site.classes:
+            usable = [r[c.name] for r in per_anemometer if not r[c.name].fail_safe]
+            if not usable:
+                levels.append(None)
+                continue
+            best = max(usable, key=lambda r: (r.level, _finite_or(r.severity)))
+            levels.append(best.level)
+            if best.level == RESTRICTED:
+                limits[c.name] = best.speed_limit
+        key = (tuple((a.id, int(s.quality)) for a, s in valid), condition, tuple(levels))
+        return key, limits
+
+    def _raws(self, a, s, condition):
+        """Class -> the policy's ``Raw`` at snapshot ``s`` of anemometer ``a``, once per snapshot.
+
+        The inputs are exactly those of the engine's ``_assess``.  Under the risk policy a
+        class whose level is NONE or ADVISORY far from both thresholds keeps its level without
+        a surface lookup when the bound of :class:`_LevelBound` proves it.
+        """
+        cached = self._raw.get(a.id)
+        if cached is not None and cached[0] is s and cached[1] == condition:
+            return cached[2]
+        engine = self.engine
+        angles = engine._angles(s)[0]
+        by_class = {}
+        for c in engine.site.classes:
+            inputs = Inputs(c.name, c.reference_speed, a, s, angles, condition,
+                            engine.surfaces.get(c.name))
+            bound = self._bounds.get(c.name) if self._bounds is not None else None
+            if bound is not None:
+                by_class[c.name] = bound.raw(engine.policy, a.id, inputs)
+            else:
+                by_class[c.name] = engine.policy.raw(inputs)
+        self._raw[a.id] = (s, condition, by_class)
+        return by_class
+
+
+class _LevelBound:
+    """Proves a risk level unchanged between two snapshots without the surface lookup.
+
+    The risk policy's level below RESTRICTED depends only on ``P_G`` against the advisory
+    and restricted thresholds.  ``log P_G`` is the multilinear interpolation of the surface's
+    log table, so at a fixed vehicle speed it is Lipschitz in ``u0`` and ``alpha_w`` with
+    the largest node-to-node slopes of the table, ``L_u`` and ``L_a`` (a convex combination
+    of node slopes never exceeds the largest).  Moving from a reference point, where ``P_G``
+    was computed exactly, to a new one changes ``log P_G`` of each carriageway's angle, and
+    so of their maximum, by at most ``L_u |du0| + L_a max |dalpha|``.  When that stays below
+    the reference's distance to both thresholds in log space (less 1e-9 for rounding), the
+    level is the reference's.  Only inside the grid (``u0`` up to the last node, where the
+    scalar path interpolates; above it the surface jumps to its above-range value), with the
+    same number of angles, and never for RESTRICTED or CLOSED (their speed limit and the
+    CLOSED test need the exact lookup).  ``proved`` and ``computed`` count both outcomes.
+    """
+
+    MARGIN = 1e-9   # log space; rounding of the interpolation and exp/log is ~1e-13
+
+    def __init__(self, surface, site, condition, reference_speed):
+        table = surface._log[surface.condition_index(condition), ..., int(site.use_upper_bound)]
+        u, v, a = (np.asarray(x, dtype=float) for x in surface._axes_list)
+        self.slope_u = float(np.max(np.abs(np.diff(table, axis=0)) / np.diff(u)[:, None, None]))
+        self.slope_a = float(np.max(np.abs(np.diff(table, axis=2)) / np.diff(a)[None, None, :]))
+        self.u_top, self.a_lo, self.a_hi = float(u[-1]), float(a[0]), float(a[-1])
+        self.usable = (math.isfinite(self.slope_u) and math.isfinite(self.slope_a)
+                       and float(v[0]) <= reference_speed <= float(v[-1]))
+        th = site.thresholds
+        self.log_thresholds = (math.log(th.advisory), math.log(th.restricted))
+        self.condition = condition
+        self._ref = {}     # anemometer id -> (u0, angles, log P_G, Raw)
+        self.proved = self.computed = 0
+
+    def _inside(self, u0, angles):
+        return (bool(angles) and math.isfinite(u0) and u0 <= self.u_top
+                and all(self.a_lo <= x <= self.a_hi for x in angles))
+
+    def raw(self, policy, anemometer_id, inputs):
+        """The policy's ``Raw`` for ``inputs``: proved from the reference, or computed."""
+        if not self.usable or inputs.road_condition != self.condition:
+            return policy.raw(inputs)
+        u0 = policy._surface_speed_of(inputs, inputs.surface)[0]
+        angles = inputs.wind_angles
+        ref = self._ref.get(anemometer_id)
+        if ref is not None and len(angles) == len(ref[1]) and self._inside(u0, angles):
+            change = (self.slope_u * abs(u0 - ref[0])
+                      + self.slope_a * max(abs(x - y) for x, y in zip(angles, ref[1])))
+            distance = min(abs(ref[2] - t) for t in self.log_thresholds)
+            if change + self.MARGIN < distance:
+                self.proved += 1
+                return ref[3]
+        raw = policy.raw(inputs)
+        self.computed += 1
+        if not raw.fail_safe and raw.level < RESTRICTED and self._inside(u0, angles):
+            self._ref[anemometer_id] = (u0, angles, math.log(raw.severity), raw)
+        else:
+            self._ref.pop(anemometer_id, None)
+        return raw
