@@ -136,11 +136,9 @@ def test_a_site_with_sections_takes_the_exact_engine_path():
     site = load_site(ROOT / "config" / "sites" / "demo_viaduct.yaml")
     _, plain = build_monitor(site)
     assert SkippingMonitor(plain.engine, plain.stale_after).enabled
-
-    class WithSections:    # a site of issue 12 (journey sections): no skip can be proven
-        sections = ("deck",)
-
-        def __getattr__(self, name):
-            return getattr(site, name)
-    plain.engine.site = WithSections()
-    assert not SkippingMonitor(plain.engine, plain.stale_after).enabled
+    # a site of issue 12 (sections): its decision combines several anemometers in ways the
+    # skip key does not cover, so no skip can be proven
+    sectioned = load_site(ROOT / "config" / "sites" / "demo_viaduct_sections.yaml")
+    assert sectioned.sections
+    _, monitor = build_monitor(sectioned)
+    assert not SkippingMonitor(monitor.engine, monitor.stale_after).enabled

@@ -38,9 +38,9 @@ threshold (a Lipschitz bound of the surface's log table; it reads the table and 
 looked up.
 
 Where the monitor cannot prove a skip it evaluates: a policy without a ``raw`` step, or a site
-with journey ``sections`` (``getattr(site, "sections", None)``; their journey probability
-combines several anemometers in ways this key does not cover) always takes the exact per-snapshot
-engine path.
+with ``sections`` (``site.sections`` not empty; a section's wind and the journey probability
+combine several anemometers in ways this key does not cover) always takes the exact
+per-snapshot engine path.
 
 Not used by the live node: live, one evaluation per snapshot is cheap next to the DDS traffic,
 and the node publishes a heartbeat with the current numbers.
@@ -68,7 +68,7 @@ class SkippingMonitor(WarningMonitor):
     def __init__(self, engine, stale_after):
         super().__init__(engine, stale_after)
         site = engine.site
-        self.enabled = (getattr(site, "sections", None) is None
+        self.enabled = (not getattr(site, "sections", None)   # () or absent: no sections
                         and callable(getattr(engine.policy, "raw", None)))
         self._key = None      # the raw key at the last full evaluation
         # risk policy: class -> _LevelBound for the site's road condition (None: not risk)
