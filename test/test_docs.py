@@ -254,8 +254,10 @@ def declared(ros_workspace, entry_points):
                 if cls not in by_class:
                     node = cls()
                     try:
-                        if hasattr(node, "start"):   # a managed node declares in configure
-                            node.start()
+                        if hasattr(node, "trigger_configure"):   # a managed node declares
+                            node.trigger_configure()              # in configure (not active:
+                                                                  # surface_generator builds
+                                                                  # only once activated)
                         names = node.list_parameters([], 0).names
                         by_class[cls] = (node.get_name(), {
                             n: node.get_parameter(n).value for n in names if n not in own})

@@ -69,7 +69,8 @@ def test_the_node_builds_publishes_progress_and_announces_the_surface(tmp_path, 
     ({"workers": 0}, "parameter workers"),
 ])
 def test_a_bad_parameter_stops_the_node_at_start_up(tmp_path, ros_workspace, bad, expect):
-    values = dict(classes=["truck"], out_dir=str(tmp_path / "out"))
+    # exit_on_error: a lifecycle node would otherwise stay unconfigured, alive, for a retry
+    values = dict(classes=["truck"], out_dir=str(tmp_path / "out"), exit_on_error=True)
     values.update(bad)
     proc = start("surface_generator", "--ros-args", "--params-file",
                  _params(tmp_path / "p.yaml", **values), env=ros_workspace)

@@ -11,10 +11,19 @@ in a worker thread -- local processes or a Dask cluster do the simulation -- and
   bytes written, model.  A running ``wind_warning`` reloads it (``cw_ros.warning.surface_reload``).
 
 Each build also writes its MCAP log (``cw_ros.batch.build_log``) unless ``write_log`` is false,
-and resumes from its progress files after an interruption.  The node keeps running after the
-build (its announcements stay latched for late subscribers) unless ``exit_when_done``; a failed
-build is logged, published as ``state: failed`` with the reason, and the process exits 1 with
-``exit_when_done``.
+and resumes from its progress files after an interruption.
+
+A managed (lifecycle) node (``cw_ros.nodes.lifecycle``): ``configure`` reads and checks the
+parameters, loads the vehicle files and creates the (lifecycle) publishers; ``activate`` starts
+the build (once: activating again after a finished or running build starts nothing).  A bad
+parameter or vehicle file leaves it unconfigured with the reason logged; with ``exit_on_error``
+(scripts) the process stops with ``[FATAL]`` and exit status 2.  Deactivating silences the
+topics but does not stop a running build (the simulation runs in worker processes; a build is
+resumable, so stopping the process loses at most the grid points in flight).
+
+The node keeps running after the build (its announcements stay latched for late subscribers)
+unless ``exit_when_done``; a failed build is logged, published as ``state: failed`` with the
+reason, and the process exits 1 with ``exit_when_done``.
 """
 
 import math
@@ -25,20 +34,25 @@ import rclpy
 from cw_msgs.msg import SurfaceBuildProgress, SurfaceUpdate
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
-
 from cw_ros.nodes.common import (PROGRESS_QOS, SURFACE_UPDATE_QOS, StartupError, clock_seconds,
                                  declare, resolve_config_path, seconds_to_stamp, short_message)
+from cw_ros.nodes.lifecycle import ManagedNode
 
 ROAD_CLASSES = ["car", "van", "bus", "truck", "car_trailer", "car_light_trailer"]
 
 
-class SurfaceGeneratorNode(Node):
+class SurfaceGeneratorNode(ManagedNode):
     """Declares the build's parameters, runs it in a thread, publishes progress and updates."""
 
     def __init__(self, name="surface_generator", **kwargs):
-        """Declare and check the parameters, create the topics, start the build thread."""
+        """A lifecycle node in unconfigured; ``configure`` and ``activate`` do the rest."""
         super().__init__(name, **kwargs)
+        self.failed = None
+        self.done = threading.Event()
+        self.thread = None
+
+    def configure(self):
+        """Declare and check the parameters, load the vehicle files, create the publishers."""
         from cw_ros.surfaces import dynamic
         from cw_ros.surfaces.build import DEFAULT_SEED
         self.classes = declare(self, "classes", list(ROAD_CLASSES),
@@ -82,6 +96,7 @@ class SurfaceGeneratorNode(Node):
         self.exit_when_done = declare(self, "exit_when_done", False,
                                       "Shut down when the build is over (else keep the "
                                       "announcements available).")
+        self.require_valid_parameters()
         if self.model != "dynamic":
             raise StartupError(f"surface_generator: parameter model: only 'dynamic' is built "
                                f"by this node, got {self.model!r}")
@@ -105,25 +120,23 @@ class SurfaceGeneratorNode(Node):
             self.catalogue = load_catalogue(directory, list(self.classes))
         except (ValueError, OSError) as exc:
             raise StartupError(f"surface_generator: {exc}") from exc
-        self.progress_pub = self.create_publisher(SurfaceBuildProgress, progress_topic,
-                                                  PROGRESS_QOS)
-        self.updates_pub = self.create_publisher(SurfaceUpdate, updates_topic,
-                                                 SURFACE_UPDATE_QOS)
-        self.failed = None
-        self.done = threading.Event()
+        self.progress_pub = self.create_lifecycle_publisher(SurfaceBuildProgress,
+                                                            progress_topic, PROGRESS_QOS)
+        self.updates_pub = self.create_lifecycle_publisher(SurfaceUpdate, updates_topic,
+                                                           SURFACE_UPDATE_QOS)
         self.get_logger().info(
-            f"building {', '.join(self.catalogue)} ({self.model}, preset {self.preset}) into "
-            f"{self.out_dir} on " + (f"Dask scheduler {self.scheduler}" if self.scheduler
-                                     else f"{self.workers} local worker(s)"))
-        self.thread = threading.Thread(target=self._build, name="surface_build", daemon=True)
-        # the build starts with the executor's first turn, not in the constructor: a node that is
-        # only constructed (a tool listing its parameters) builds nothing
-        self._start_timer = self.create_timer(0.0, self._start)
+            f"configured to build {', '.join(self.catalogue)} ({self.model}, preset "
+            f"{self.preset}) into {self.out_dir} on "
+            + (f"Dask scheduler {self.scheduler}" if self.scheduler
+               else f"{self.workers} local worker(s)"))
 
-    def _start(self):
-        self._start_timer.cancel()
-        if not self.thread.is_alive() and not self.done.is_set():
-            self.thread.start()
+    def activate(self):
+        """Start the build in a worker thread (once)."""
+        if self.thread is not None:
+            self.get_logger().info("the build was started before: not started again")
+            return
+        self.thread = threading.Thread(target=self._build, name="surface_build", daemon=True)
+        self.thread.start()
 
     def _build(self):
         from pathlib import Path
@@ -187,6 +200,7 @@ def main(args=None):
     node = None
     try:
         node = SurfaceGeneratorNode()
+        node.start()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()
