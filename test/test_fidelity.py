@@ -18,8 +18,11 @@ from cw_ros.batch import fidelity
 from cw_ros.surfaces import load_surface
 
 ROOT = Path(__file__).resolve().parents[1]
-DISSERTATION = ROOT.parent.parent / "shared" / "reference" / \
-    "zhang-2015-crosswind-stability-dissertation.txt"
+# ../shared beside the checkout (a git worktree under wt/ has it one level further up)
+DISSERTATION = next((base / "shared" / "reference" /
+                     "zhang-2015-crosswind-stability-dissertation.txt"
+                     for base in (ROOT.parent, ROOT.parent.parent)
+                     if (base / "shared" / "reference").is_dir()), ROOT / "missing")
 KEYS = ("car_60", "clt_wet_60", "ordering", "truck_angle", "mass_height", "rail_form_ls",
         "rail_accel", "rail_sides", "table61", "morris")
 
