@@ -128,3 +128,33 @@ def test_a_point_whose_lines_cross_twice_is_handed_over_to_subset_simulation():
     assert rec["method"] == "subset_simulation"
     # subset simulation reaches both branches here (both are among the seeds of every level)
     assert abs(rec["pf"] - pf_exact) <= 3 * rec["cov"] * rec["pf"]
+
+
+def test_fast_records_keep_the_failure_set():
+    # fast: each sample ends SETTLE s after its own gust or at its first failure; the full
+    # 14-s record is the reference (measured: 0 sign changes in 864 samples of six classes)
+    for name, u0 in (("truck", 24.0), ("car", 22.0)):
+        ls = GustLimitState(load_model(CATALOGUE[name]), u0, 80 / 3.6, 0.0, 0.5)
+        u = np.random.default_rng(9).standard_normal((24, ls.variables.dim))
+        u[:, 0] = np.linspace(-1.0, 4.0, 24)
+        x = ls.variables.to_physical(u)
+        full = ls.modes(x, fast=False)["combined"]
+        fast = ls(x)
+        assert (full > 0).any() and (full <= 0).any()
+        np.testing.assert_array_equal(fast > 0.0, full > 0.0)
+        np.testing.assert_allclose(fast[full > 0], full[full > 0], rtol=0, atol=1e-12)
+        assert ls.durations(x).min() < ls.t[-1]
+
+
+def test_screen_gives_line_samplings_estimate_where_the_mean_wind_fails():
+    # the truck at 40 m/s, 80 km/h, wet: every line fails at its near end
+    ls = GustLimitState(load_model(CATALOGUE["truck"]), 40.0, 80 / 3.6, 0.0, 0.5)
+    base = dynamic.Settings(lines=6, max_lines=6, check_points=3)
+    screened = dynamic.estimate_point(ls, np.random.default_rng(4), base)
+    plain = dynamic.estimate_point(ls, np.random.default_rng(4),
+                                   dynamic.Settings(lines=6, max_lines=6, check_points=3,
+                                                    screen=False))
+    assert screened["method"] == "line_sampling (grid fails)"
+    assert screened["n_calls"] == 6 * 3 < plain["n_calls"]
+    assert plain["method"] == "line_sampling"
+    assert screened["pf"] == pytest.approx(plain["pf"], abs=1e-12) and plain["pf"] > 1 - 1e-9

@@ -72,6 +72,7 @@ PROBABILITY_FLOOR = 1e-12
 # point (g / slope beyond the first); an estimate, about the combined g's fall per unit of c
 # near the crossings of the car and the truck (0.45 over c = 0..2.5 for the car at 24 m/s)
 WARM_SLOPE = 0.2
+LINE_C_MAX = 8.0          # line_sampling's default search range |c| <= c_max
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,6 +92,12 @@ class Settings:
     subset_samples: int = 200    # per level
     confidence: float = 0.95     # one-sided upper bound
     share: bool = True           # direction and bracket from the upper neighbour
+    # below this P_G the target cov is ``relaxed_cov``: 1e-4 is 50 x below the lowest warning
+    # level (advisory 5e-3, section 7.4.2, cw_ros.warning.policies); there an estimate only has
+    # to show how far below the levels it is, and its upper bound carries its cov (estimate)
+    relaxed_below: float = 1e-4
+    relaxed_cov: float = 1.0
+    screen: bool = True          # first batch's lines at their near end first (module notes)
 
     def check(self):
         """Validate; returns self."""
@@ -102,6 +109,9 @@ class Settings:
                              f"{self.max_lines}")
         if not 0.0 < self.target_cov < 1.0:
             raise ValueError(f"target_cov must be in (0, 1), got {self.target_cov!r}")
+        if not (0.0 <= self.relaxed_below < 1.0 and self.relaxed_cov >= self.target_cov):
+            raise ValueError(f"relaxed_below must be in [0, 1) and relaxed_cov >= target_cov, "
+                             f"got {self.relaxed_below!r}, {self.relaxed_cov!r}")
         if not 0.5 < self.confidence < 1.0:
             raise ValueError(f"confidence must be in (0.5, 1), got {self.confidence!r}")
         if self.subset_samples % 10 or self.subset_samples < 20:
@@ -164,6 +174,41 @@ def presample_direction(limit_state, rng, n):
     return mean / norm, "presample"
 
 
+def _screen(ls, rng, settings, direction):
+    """The first batch's lines on line sampling's check grid; a record if all fail there.
+
+    Line sampling's first action is to draw its ``settings.lines`` lines from ``rng``; a copy
+    of ``rng`` draws the same lines here.  Each is evaluated at its near end ``c = -c_max``
+    (for the amplitude axis: the gust amplitude at zero, the mean wind alone) and, if every
+    one fails there, on the rest of the ``check_points`` grid of ``[-c_max, c_max]`` that
+    line sampling checks for second crossings.  If every line fails on its whole grid, line
+    sampling would find no crossing and no safe point: each line's probability is
+    ``1 - Phi(-c_max) = 1`` and so is the estimate, returned here without the root searches
+    (with ``fast`` records failing samples stop early, so these calls are short).  Otherwise
+    None, and ``rng`` is untouched.
+    """
+    import copy
+
+    from cw_ros.reliability.variables import limit_state_in_standard_space
+    probe = copy.deepcopy(rng)
+    a = np.asarray(direction, dtype=float)
+    a = a / np.linalg.norm(a)
+    u = probe.standard_normal((settings.lines, ls.variables.dim))
+    u_perp = u - np.outer(u @ a, a)
+    G = limit_state_in_standard_space(ls, ls.variables)
+    if not np.all(G(u_perp - LINE_C_MAX * a) <= 0.0):
+        return None
+    grid = np.linspace(-LINE_C_MAX, LINE_C_MAX, max(int(settings.check_points), 2))[1:]
+    points = (u_perp[:, None, :] + grid[None, :, None] * a).reshape(-1, a.size)
+    if not np.all(G(points) <= 0.0):
+        return None
+    rng.bit_generator.state = probe.bit_generator.state   # as line sampling would leave it
+    return {"pf": 1.0, "cov": 0.0, "upper": 1.0, "method": "line_sampling (grid fails)",
+            "lines": settings.lines, "multiple_crossings": 0,
+            "beta": float(generalised_beta(1.0 - 1e-16)), "slope": 0.0,
+            "roots": [[None] * settings.lines]}
+
+
 def estimate_point(limit_state, rng, settings, neighbour=None):
     """P_G of one grid point (module notes, steps 1-3).
 
@@ -204,10 +249,19 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
                 direction, source = np.eye(variables.dim)[0], "amplitude axis"
     else:
         direction, source = presample_direction(ls, rng, settings.presample)
-    p_lines, multi, n_lines = [], 0, 0
+    # the screen can only succeed where the upper neighbour (larger u0) was at 1 (monotone)
+    if settings.screen and (neighbour is None or neighbour["pf"] >= 1.0):
+        screened = _screen(ls, rng, settings, direction)
+        if screened is not None:
+            return dict(screened, n_calls=int(ls.n_calls - calls0),
+                        direction=[float(v) for v in direction], direction_source=source)
     p_lines, multi, n_lines, roots = [], 0, 0, []
     pf, cov = 0.0, float("inf")
     previous = (neighbour or {}).get("roots") if settings.share else None
+
+    def target(pf):
+        return settings.relaxed_cov if pf < settings.relaxed_below else settings.target_cov
+
     while n_lines < settings.max_lines:
         batch = len(p_lines)
         if previous is not None and batch < len(previous):
@@ -225,11 +279,11 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
         p = np.concatenate(p_lines)
         pf = float(p.mean())
         cov = float(p.std(ddof=1) / math.sqrt(p.size) / pf) if pf > 0.0 else float("inf")
-        if cov <= settings.target_cov or pf < PROBABILITY_FLOOR:
+        if cov <= target(pf) or pf < PROBABILITY_FLOOR:
             break
     method = "line_sampling"
     if (multi > HANDOVER_FRACTION * n_lines
-            or (cov > settings.target_cov and pf >= PROBABILITY_FLOOR)):
+            or (cov > target(pf) and pf >= PROBABILITY_FLOOR)):
         s = subset_simulation(ls, variables, settings.subset_samples, rng)
         pf, cov, method = float(s.pf), float(s.cov), "subset_simulation"
     beta = generalised_beta(min(max(pf, PROBABILITY_FLOOR), 1.0 - 1e-16))

@@ -51,7 +51,7 @@ from cw_ros.reliability.variables import (
     StochasticModel, gust_duration_given_amplitude, half_normal, normal,
 )
 from cw_ros.vehicles import car_trailer, road_vehicle
-from cw_ros.vehicles.failure_modes import road_performance
+from cw_ros.vehicles.failure_modes import LATERAL_LIMIT, YAW_LIMIT, road_performance
 from cw_ros.wind.profile import turbulence_std
 from cw_ros.wind.spectra import (
     along_wind_length_scale, mean_gust_duration_from_spectrum, von_karman,
@@ -61,6 +61,7 @@ RAMP = 3.0          # s, mean wind ramp (estimate, see module notes)
 GUST_START = 5.0    # s, gust onset: 2 s after the ramp for the transients to settle (estimate)
 T_CAP = 8.0         # s, longest gust simulated (estimate, see module notes)
 TAIL = 1.0          # s after the longest gust (the driver's correction after the peak)
+SETTLE = 3.0        # s simulated after a sample's own gust with ``fast`` (measured, module notes)
 DT_IN = 0.05        # s, wind input sampling (1-cos of T >= 0.3 s resolved by >= 6 samples)
 SPECTRUM_TOP = 1.0  # Hz, top of the spectral moments for T_bar (estimate, see module notes)
 SEVERITY = 1e-3     # slope of the sign-preserving term in the failure domain (__call__)
@@ -95,10 +96,13 @@ class GustLimitState:
     mode : str
         Performance function returned by ``__call__``: one of
         ``failure_modes.ROAD_MODES`` (default ``combined``, eq. 5.6).
+    fast : bool
+        With ``mode="combined"``, ``__call__`` simulates each sample only until ``SETTLE`` s
+        after its gust or its first failure (``simulate(fast=True)``).
     """
 
     def __init__(self, model, u0, v0, alpha_w, friction, roughness_length=0.05,
-                 mode="combined"):
+                 mode="combined", fast=True):
         u0 = float(u0)
         if not (math.isfinite(u0) and 0.0 < u0 <= 60.0):
             raise ValueError(f"u0 must be in (0, 60] m/s, got {u0!r}")
@@ -110,6 +114,7 @@ class GustLimitState:
         self.friction = float(friction)
         road_vehicle._check_case(self.speed, self.friction, self.alpha_w)
         self.mode = mode
+        self.fast = bool(fast)
         z = self.coefficients.reference_height
         self.sigma_u = float(turbulence_std(u0, z, roughness_length))
         self.mean_duration = mean_gust_duration(u0, z, roughness_length)
@@ -150,22 +155,41 @@ class GustLimitState:
         base = np.minimum(self.t / RAMP, 1.0) * self.u0
         return np.minimum(base[None, :] + gust, 100.0)   # the kernels' input range
 
-    def simulate(self, x, record_every=0):
-        """Performance values (n, 5 or 7) and optional histories of the batch ``x``."""
+    def durations(self, x):
+        """Simulated time per sample in s: ``SETTLE`` s after its own gust has passed."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        return np.minimum(GUST_START + np.clip(x[:, 1], 2.0 * DT_IN, T_CAP) + SETTLE,
+                          self.t[-1])
+
+    def simulate(self, x, record_every=0, fast=False):
+        """Performance values (n, 5 or 7) and optional histories of the batch ``x``.
+
+        ``fast``: each sample ends ``SETTLE`` s after its gust and at its first failure on
+        eq. 5.2-5.4 (the kernels' ``durations`` and ``stop``); only the sign of the combined
+        ``g`` (eq. 5.6) and its value where it is positive are then those of the full record
+        (``test_fast_records_keep_the_failure_set``).
+        """
         winds = self.winds(x)
         f = self.factors(x)
+        extra = {}
+        if fast:
+            extra = dict(durations=self.durations(x), stop=(0.0, LATERAL_LIMIT, YAW_LIMIT))
         if self.is_trailer:
             return car_trailer.simulate(self.model, self.speed, self.friction, self.alpha_w,
                                         winds, DT_IN, self.t[-1], trailer_factors=f,
-                                        record_every=record_every)
+                                        record_every=record_every, **extra)
         return road_vehicle.simulate(self.model, self.speed, self.friction, self.alpha_w, winds,
-                                     DT_IN, self.t[-1], factors=f, record_every=record_every)
+                                     DT_IN, self.t[-1], factors=f, record_every=record_every,
+                                     **extra)
 
-    def modes(self, x):
-        """Performance values per mode (eq. 5.2-5.6), dict of (n,) arrays."""
+    def modes(self, x, fast=False):
+        """Performance values per mode (eq. 5.2-5.6), dict of (n,) arrays.
+
+        With ``fast`` (``simulate``) only ``combined`` is meaningful.
+        """
         x = np.atleast_2d(np.asarray(x, dtype=float))
         self.n_calls += x.shape[0]
-        return road_performance(self.simulate(x)[0])
+        return road_performance(self.simulate(x, fast=fast)[0])
 
     def __call__(self, x):
         """The performance value of ``mode``, made strictly negative inside the failure domain.
@@ -179,5 +203,126 @@ class GustLimitState:
         x = np.asarray(x, dtype=float).reshape(-1, self.variables.dim)
         if x.shape[0] == 0:
             return np.empty(0)
-        g = self.modes(x)[self.mode]
+        g = self.modes(x, fast=self.fast and self.mode == "combined")[self.mode]
         return np.where(g > 0.0, g, g - SEVERITY * (1.0 + x[:, 0] / self.sigma_u))
+
+
+# Rail (section 6.1): the track cases of the shipped surfaces, name -> (curvature 1/m, cant m,
+# wind side).  Curve R = 2000 m with 100 mm cant (the issue's case, after figure 6.21: wind from
+# the inner side, +1, or the outer side, -1; cw_ros.vehicles.rail_vehicle for the sign).
+RAIL_TRACKS = {"straight": (0.0, 0.0, 1), "curve_inner": (1.0 / 2000.0, 0.1, 1),
+               "curve_outer": (1.0 / 2000.0, 0.1, -1)}
+RAIL_COEFFICIENTS = ("side_force", "lift", "rolling_moment")   # rail_vehicle's factor order
+RAIL_ACCELERATION = 1.0   # m/s^2, |a_c| of section 6.1.1 (line 2333: +-1 m/s^2)
+
+
+class RailGustLimitState:
+    """``g(x)`` of one rail grid point (eq. 5.5), vectorised over a batch of physical points.
+
+    The same random inputs as :class:`GustLimitState` (``A``, ``T`` given ``A``, one standard
+    normal per coefficient curve of the train that is given, side force and rolling moment
+    correlated), the same wind history (mean ramped in, 1-cos gust), the reduced multibody
+    vehicle of ``cw_ros.vehicles.rail_vehicle`` with its sliding-mean unloading ``dQ/Q``
+    (eq. 5.1) and ``g = dQ_lim - dQ/Q`` (eq. 5.5, ``dQ_lim = 0.9``).
+
+    Parameters
+    ----------
+    vehicle : RailVehicle
+    u0, v0, alpha_w : float
+        Mean wind at the train's reference height (m/s), train speed at the gust's onset
+        (m/s), wind angle (rad).
+    track : str
+        One of ``RAIL_TRACKS``.
+    roughness_length : float
+        ``z0`` in m (eq. 2.76).
+    acceleration : float
+        ``a_c`` in m/s^2 (section 6.1.1: +1 accelerating, -1 braking, 0 constant speed).
+        The speed is ``v(t) = v0 + a_c (t - GUST_START)`` (eq. 3.6 with its time origin at the
+        gust's onset, an estimate: the text does not give the origin), held at 0 once the
+        train has stopped; the track accelerations (eq. 4.40-4.41) follow ``v(t)``.
+
+    Assumptions and validity: those of ``rail_vehicle`` (no track irregularity here) and of
+    :class:`GustLimitState`'s wind; quasi-steady loads (no admittance); ``T`` capped at
+    ``T_CAP``.
+    """
+
+    mode = "unloading"
+
+    def __init__(self, vehicle, u0, v0, alpha_w, track="straight", roughness_length=0.05,
+                 acceleration=0.0):
+        from cw_ros.aero.coefficients import coefficients_for
+
+        u0 = float(u0)
+        if not (math.isfinite(u0) and 0.0 < u0 <= 60.0):
+            raise ValueError(f"u0 must be in (0, 60] m/s, got {u0!r}")
+        if track not in RAIL_TRACKS:
+            raise ValueError(f"track must be one of {', '.join(RAIL_TRACKS)}, got {track!r}")
+        self.v0, self.alpha_w, self.acceleration = float(v0), float(alpha_w), float(acceleration)
+        for name, value, lo, hi in (("v0", self.v0, 0.0, 100.0),
+                                    ("alpha_w", self.alpha_w, -math.pi / 2, math.pi / 2),
+                                    ("acceleration", self.acceleration, -5.0, 5.0)):
+            if not (math.isfinite(value) and lo <= value <= hi):
+                raise ValueError(f"{name} must be in [{lo:g}, {hi:g}], got {value!r}")
+        self.model = vehicle
+        self.u0, self.track = u0, track
+        self.curvature, self.cant, self.wind_side = RAIL_TRACKS[track]
+        self.coefficients = coefficients_for("train")
+        z = self.coefficients.reference_height
+        self.sigma_u = float(turbulence_std(u0, z, roughness_length))
+        self.mean_duration = mean_gust_duration(u0, z, roughness_length)
+        c = self.coefficients
+        self.active = [k for k, name in enumerate(RAIL_COEFFICIENTS)
+                       if getattr(c, name) is not None
+                       and (getattr(c, name).at_90, getattr(c, name).shape) != (0.0, 0.0)]
+        variables = [half_normal(self.sigma_u, name="A"),
+                     gust_duration_given_amplitude(0, self.sigma_u, self.mean_duration, "T")]
+        variables += [normal(0.0, 1.0, name="u_" + SHORT[RAIL_COEFFICIENTS[k]])
+                      for k in self.active]
+        self.variables = StochasticModel(variables)
+        self.t = np.arange(int(round((GUST_START + T_CAP + TAIL) / DT_IN)) + 1) * DT_IN
+        self.speed = np.maximum(self.v0 + self.acceleration * (self.t - GUST_START), 0.0)
+        from cw_ros.vehicles.track import track_plane_accelerations
+        self.a_y, self.a_z = track_plane_accelerations(self.speed, self.curvature, self.cant)
+        self.n_calls = 0
+
+    def factors(self, x):
+        """Coefficient factors (n, 3) on side force, lift, rolling moment."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        out = np.ones((x.shape[0], 3))
+        u = {k: x[:, 2 + i] for i, k in enumerate(self.active)}
+        rho = self.coefficients.side_roll_correlation
+        if 0 in u and 2 in u:
+            u[2] = rho * u[0] + math.sqrt(1.0 - rho * rho) * u[2]
+        for k, uk in u.items():
+            cov = getattr(self.coefficients, RAIL_COEFFICIENTS[k]).cov
+            s = math.sqrt(math.log1p(cov * cov))
+            out[:, k] = np.exp(s * uk - 0.5 * s * s)
+        return out
+
+    winds = GustLimitState.winds
+
+    def simulate(self, x, record_every=0):
+        """``rail_vehicle.RailResult`` of the batch ``x``."""
+        from cw_ros.vehicles import rail_vehicle
+
+        winds = self.winds(x)
+        f = self.factors(x)
+        # v(t) enters the relative wind (eq. 3.6-3.8) through excitation_from_wind's v0
+        exc = rail_vehicle.excitation_from_wind(winds, self.speed, self.alpha_w,
+                                                self.coefficients, self.a_y, self.a_z,
+                                                factors=f)
+        return rail_vehicle.simulate(self.model, exc, DT_IN, wind_side=self.wind_side,
+                                     record_every=record_every)
+
+    def modes(self, x):
+        """``{"unloading": g}`` (eq. 5.5), the one rail mode."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        self.n_calls += x.shape[0]
+        return {"unloading": self.simulate(x).performance}
+
+    def __call__(self, x):
+        """``g`` of eq. 5.5 (not clipped: the rail wheel loads are reported as computed)."""
+        x = np.asarray(x, dtype=float).reshape(-1, self.variables.dim)
+        if x.shape[0] == 0:
+            return np.empty(0)
+        return self.modes(x)["unloading"]

@@ -57,7 +57,7 @@ from cw_ros.vehicles.driver import DERIVATIVE_FILTER, STEER_LIMIT, PIDDriver
 from cw_ros.vehicles.failure_modes import axle_roll_stiffness
 from cw_ros.vehicles.road_vehicle import (AIR_DENSITY, GRAVITY, OFFSET_VALID, ROLL_VALID,
                                           YAW_VALID, _check_case, _fold, _interp, _side_form,
-                                          check_wind_batch)
+                                          check_wind_batch, sample_steps)
 from cw_ros.vehicles.tyres import dugoff_lateral
 
 N_STATES = 13
@@ -393,7 +393,7 @@ def _static_loads(p, o, st):
 
 
 @njit(cache=True)
-def _simulate_one(p, gains, wind, dt_in, dt, n_steps, record_every, hist, perf):
+def _simulate_one(p, gains, wind, dt_in, dt, n_steps, stop, record_every, hist, perf):
     x = np.zeros(N_STATES)
     k1 = np.empty(N_STATES)
     k2 = np.empty(N_STATES)
@@ -437,6 +437,10 @@ def _simulate_one(p, gains, wind, dt_in, dt, n_steps, record_every, hist, perf):
             n_rec += 1
         if k == n_steps:
             break
+        # failed on eq. 5.2-5.4 already (``stop``, road_vehicle.simulate): stays failed
+        if (min(min(best[0], best[1]), min(best[5], best[6])) <= stop[0]
+                or best[2] >= stop[1] or best[3] >= stop[2]):
+            break
         for j in range(N_STATES):
             xt[j] = x[j] + 0.5 * dt * k1[j]
         _rhs(t + 0.5 * dt, xt, p, gains, wind, dt_in, k2, fz_c, fz_t, rec, work, a, b)
@@ -465,10 +469,10 @@ def _simulate_one(p, gains, wind, dt_in, dt, n_steps, record_every, hist, perf):
 
 
 @njit(cache=True, parallel=True)
-def _simulate_batch(params, gains, winds, dt_in, dt, n_steps, record_every, hist, perf):
+def _simulate_batch(params, gains, winds, dt_in, dt, n_steps, stop, record_every, hist, perf):
     for s in prange(params.shape[0]):
-        _simulate_one(params[s], gains, winds[s], dt_in, dt, n_steps, record_every, hist[s],
-                      perf[s])
+        _simulate_one(params[s], gains, winds[s], dt_in, dt, n_steps[s], stop, record_every,
+                      hist[s], perf[s])
 
 
 DEFAULT_STEP = 2e-3   # s; test_car_trailer's convergence test
@@ -476,7 +480,7 @@ DEFAULT_STEP = 2e-3   # s; test_car_trailer's convergence test
 
 def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=None,
              car_factors=None, trailer_factors=None, dt=DEFAULT_STEP, record_every=0,
-             air_density=AIR_DENSITY):
+             air_density=AIR_DENSITY, durations=None, stop=None):
     """Integrate a batch of samples in parallel (numba, fixed-step RK4).
 
     Parameters as ``road_vehicle.simulate`` (no road irregularity: the reduced vertical
@@ -504,11 +508,12 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     params = np.stack([vehicle.as_array(speed, friction, alpha_w, cf[i], tf[i], air_density)
                        for i in range(n)])
     n_steps = int(round(duration / dt))
+    steps, stop = sample_steps(n, duration, dt, durations, stop)
     record_every = int(record_every)
     n_rec = n_steps // record_every + 1 if record_every > 0 else 0
     hist = np.zeros((n, n_rec, len(HISTORY)))
     perf = np.zeros((n, len(PERFORMANCE)))
-    _simulate_batch(params, driver.as_array(), winds, float(dt_in), float(dt), n_steps,
+    _simulate_batch(params, driver.as_array(), winds, float(dt_in), float(dt), steps, stop,
                     record_every, hist, perf)
     return perf, (hist if record_every > 0 else None)
 

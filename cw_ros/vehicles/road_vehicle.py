@@ -480,7 +480,7 @@ PERFORMANCE = ("min_load_ratio_front", "min_load_ratio_rear", "max_abs_y", "max_
 
 
 @njit(cache=True)
-def _simulate_one(p, gains, wind, road, dt_in, dt, n_steps, record_every, hist, perf):
+def _simulate_one(p, gains, wind, road, dt_in, dt, n_steps, stop, record_every, hist, perf):
     x = np.zeros(N_STATES)
     k1 = np.empty(N_STATES)
     k2 = np.empty(N_STATES)
@@ -534,6 +534,9 @@ def _simulate_one(p, gains, wind, road, dt_in, dt, n_steps, record_every, hist, 
             n_rec += 1
         if k == n_steps:
             break
+        # failed on eq. 5.2-5.4 already (``stop``): the rest cannot undo it
+        if min(min_f, min_r) <= stop[0] or max_y >= stop[1] or max_psi >= stop[2]:
+            break
         # classical RK4 step
         for j in range(N_STATES):
             xt[j] = x[j] + 0.5 * dt * k1[j]
@@ -583,10 +586,11 @@ def _lateral_demand(x, p, loads, fz):
 
 
 @njit(cache=True, parallel=True)
-def _simulate_batch(params, gains, winds, roads, dt_in, dt, n_steps, record_every, hist, perf):
+def _simulate_batch(params, gains, winds, roads, dt_in, dt, n_steps, stop, record_every, hist,
+                    perf):
     for s in prange(params.shape[0]):
-        _simulate_one(params[s], gains, winds[s], roads[s], dt_in, dt, n_steps, record_every,
-                      hist[s], perf[s])
+        _simulate_one(params[s], gains, winds[s], roads[s], dt_in, dt, n_steps[s], stop,
+                      record_every, hist[s], perf[s])
 
 
 # Fixed RK4 step.  The stiffest mode is the damper on the light unsprung mass, eigenvalue
@@ -617,9 +621,32 @@ def check_wind_batch(winds, dt_in, duration, dt, dt_max, why=""):
     return winds
 
 
+def sample_steps(n, duration, dt, durations=None, stop=None):
+    """Per-sample step counts (n,) and the stop limits (3,) of the kernels, checked.
+
+    Shared by the road and car-trailer wrappers (``simulate``'s ``durations`` and ``stop``).
+    """
+    n_steps = int(round(duration / dt))
+    if durations is None:
+        steps = np.full(n, n_steps, dtype=np.int64)
+    else:
+        d = np.asarray(durations, dtype=float)
+        if d.shape != (n,) or np.any(~np.isfinite(d)) or np.any(d <= 0.0) \
+                or np.any(d > duration + 0.5 * dt):
+            raise ValueError(f"durations must be {n} finite values in (0, duration = "
+                             f"{duration:g}] s")
+        steps = np.minimum(np.ceil(d / dt - 1e-9).astype(np.int64), n_steps)
+    if stop is None:
+        stop = np.array([-np.inf, np.inf, np.inf])
+    stop = np.asarray(stop, dtype=float)
+    if stop.shape != (3,) or np.any(np.isnan(stop)):
+        raise ValueError(f"stop must be 3 limits (load ratio, |y|, |psi|), got {stop!r}")
+    return steps, stop
+
+
 def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=None,
              factors=None, roads=None, dt=DEFAULT_STEP, record_every=0,
-             air_density=AIR_DENSITY):
+             air_density=AIR_DENSITY, durations=None, stop=None):
     """Integrate a batch of samples in parallel (numba, fixed-step RK4).
 
     Parameters
@@ -644,6 +671,14 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
         Integration step in s.
     record_every : int
         Record the history every that many steps (0: none).
+    durations : array_like, shape (n,), optional
+        Simulated time per sample in s, each in ``(0, duration]`` (default: ``duration``);
+        a sample's performance values are then those of ``[0, durations[i]]``.
+    stop : (3,) array_like, optional
+        Stop a sample at the first step where ``min`` of its load ratios ``<= stop[0]``, its
+        ``max |y| >= stop[1]`` or its ``max |psi| >= stop[2]`` (the limits of eq. 5.2-5.4:
+        once failed on the combined criterion eq. 5.6 the sample stays failed); its
+        performance values are those reached by then.  Default: never.
 
     Returns
     -------
@@ -680,12 +715,13 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
             raise ValueError(f"roads must be finite with shape ({n}, 4, n_t), got "
                              f"{roads.shape}")
     n_steps = int(round(duration / dt))
+    steps, stop = sample_steps(n, duration, dt, durations, stop)
     record_every = int(record_every)
     n_rec = n_steps // record_every + 1 if record_every > 0 else 0
     hist = np.zeros((n, n_rec, len(HISTORY)))
     perf = np.zeros((n, len(PERFORMANCE)))
-    _simulate_batch(params, driver.as_array(), winds, roads, float(dt_in), float(dt), n_steps,
-                    record_every, hist, perf)
+    _simulate_batch(params, driver.as_array(), winds, roads, float(dt_in), float(dt), steps,
+                    stop, record_every, hist, perf)
     return perf, (hist if record_every > 0 else None)
 
 
