@@ -1,6 +1,14 @@
 """Cost of the dynamic surface build per grid point, and the saving from sharing along u0.
 
 Run: .venv/bin/python bench/bench_surface_build.py [--quick]
+     .venv/bin/python bench/bench_surface_build.py --project CLASS [N]
+
+``--project CLASS N``: the cost of the default preset for one class (road or train): N whole
+columns of its default grid (all u0 at one (v0, alpha_w, condition), chosen by a seeded draw)
+are built with the default settings, and the printed projection is the measured mean time per
+column times the number of columns -- a product of measured numbers, labelled as such.
+Also printed: one batch of simulations with the full 14-s records against the fast records
+(``GustLimitState(fast=True)``), the same samples, timed the same way.
 
 For the truck and the car with trailer, one column of the grid (v0 = 80 km/h, alpha_w = 0,
 wet; u0 from 8 to 32 m/s every 4 m/s) is built twice in this process, timed the same way:
@@ -39,7 +47,60 @@ def column(vehicle, mean_speed, settings):
         return time.perf_counter() - start, s
 
 
+def project(name, n_columns):
+    from cw_ros.surfaces.limit_state import GustLimitState
+    from cw_ros.vehicles.ranking import load_model
+    vehicle = load_catalogue(default_vehicle_directory(), [name])[name]
+    preset = dynamic.preset_for(vehicle, "default")
+    u0, v0, alpha = preset["mean_speed"], preset["vehicle_speed"], preset["wind_angle"]
+    conditions = preset["conditions"]
+    if vehicle.kind == "road":
+        ls = GustLimitState(load_model(vehicle), 24.0, 80 / 3.6, 0.0, 0.5)
+        u = np.random.default_rng(1).standard_normal((64, ls.variables.dim))
+        u[:, 0] = np.linspace(-1.0, 4.0, 64)
+        x = ls.variables.to_physical(u)
+        ls(x[:2])
+        ls.modes(x[:2])                           # compiled before timing
+        t0 = time.perf_counter()
+        ls.modes(x, fast=False)
+        t1 = time.perf_counter()
+        ls(x)
+        t2 = time.perf_counter()
+        print(f"{name}: 64 samples (u0 24, 80 km/h, wet, A from -1 to 4 sigma): full records "
+              f"{(t1 - t0) / 64 * 1e3:.1f} ms/sim, fast {(t2 - t1) / 64 * 1e3:.1f} ms/sim, "
+              f"x{(t1 - t0) / (t2 - t1):.2f}")
+    n_all = v0.size * alpha.size * len(conditions)
+    rng = np.random.default_rng(2015)
+    picks = rng.choice(n_all, size=n_columns, replace=False)
+    walls, calls = [], []
+    for k in picks:
+        iv, rest = divmod(int(k), alpha.size * len(conditions))
+        ia, ic = divmod(rest, len(conditions))
+        with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            s = dynamic.build_dynamic_surface(vehicle, Path(tmp) / "s.npz", u0,
+                                              v0[[iv, iv]] + [0.0, 0.1], alpha[[ia, ia]]
+                                              + [0.0, 1e-3], (conditions[ic],),
+                                              preset["settings"], seed=1, workers=1)
+            # 4 columns (2 v0 x 2 alpha_w, nearly the same): report per column
+            walls.append((time.perf_counter() - start) / 4)
+            calls.append(s.metadata["samples"]["limit_state_calls"] / 4)
+        print(f"  column v0 {v0[iv] * 3.6:.0f} km/h, alpha_w {np.degrees(alpha[ia]):.0f} deg, "
+              f"{conditions[ic]}: {walls[-1]:.1f} s, {calls[-1]:.0f} calls, methods "
+              f"{s.metadata['methods_used']}", flush=True)
+    per = float(np.mean(walls))
+    print(f"{name}: default grid {u0.size} u0 x {v0.size} v0 x {alpha.size} alpha_w x "
+          f"{len(conditions)} = {u0.size * n_all} points in {n_all} columns; measured "
+          f"{per:.1f} s/column ({np.mean(calls):.0f} calls) over {len(walls)} x 4 columns, 1 "
+          f"process; projection (product, not measured): {n_all} x {per:.1f} s = "
+          f"{n_all * per / 3600:.2f} h on one core, {n_all * per / 7200:.2f} h on two")
+
+
 def main():
+    if "--project" in sys.argv:
+        i = sys.argv.index("--project")
+        n = int(sys.argv[i + 2]) if len(sys.argv) > i + 2 else 2
+        return project(sys.argv[i + 1], n)
     quick = "--quick" in sys.argv
     catalogue = load_catalogue(default_vehicle_directory(), ["truck", "car_trailer"])
     mean_speed = np.arange(8.0, 32.0 + 1e-9, 8.0 if quick else 4.0)

@@ -158,3 +158,109 @@ def test_screen_gives_line_samplings_estimate_where_the_mean_wind_fails():
     assert screened["n_calls"] == 6 * 3 < plain["n_calls"]
     assert plain["method"] == "line_sampling"
     assert screened["pf"] == pytest.approx(plain["pf"], abs=1e-12) and plain["pf"] > 1 - 1e-9
+
+
+RAIL = load_catalogue(default_vehicle_directory(), ["train"])["train"]
+
+
+def _rail_vehicle():
+    from cw_ros.vehicles.rail_vehicle import RailVehicle
+    return RailVehicle.from_vehicle(RAIL)
+
+
+def test_rail_long_gust_unloading_is_the_quasi_static_one():
+    # a 60-s gust: no dynamics left, so the rail limit state's unloading (0.9 - g, eq. 5.5)
+    # is the steady one at the peak wind: the multibody model's static equilibrium
+    # (rail_vehicle.static_equilibrium, same suspension) within 1 %, and the rigid
+    # quasi-static model of the shipped quasi-static surfaces (rail_curve_unloading) below it
+    # by the body's shift and roll on its springs (10-20 % for the coach, its docstring)
+    from cw_ros.vehicles import rail_vehicle as rv
+    from cw_ros.vehicles.quasi_static import QuasiStaticModel, rail_curve_unloading
+    vehicle = _rail_vehicle()
+    qs = QuasiStaticModel.from_vehicle(RAIL)
+    for track in ("straight", "curve_inner"):
+        ls = dynamic.RailGustLimitState(vehicle, 16.0, 160 / 3.6, 0.0, track, t_cap=60.0)
+        x = np.array([[12.0, 60.0] + [0.0] * (ls.variables.dim - 2)])
+        dq = 0.9 - ls(x)[0]
+        f = ls.factors(x)[0]
+        exc = rv.excitation_from_wind(np.array([[28.0, 28.0]]), 160 / 3.6, 0.0,
+                                      ls.coefficients, ls.a_y[0], ls.a_z[0], factors=f[None])
+        _, _, q_in = rv.static_equilibrium(vehicle, *exc[0, 0, :3], a_y=ls.a_y[0],
+                                           a_z=ls.a_z[0])
+        assert dq == pytest.approx(1.0 - q_in / (0.5 * vehicle.mass * 9.80665), rel=0.01)
+        rigid = rail_curve_unloading(28.0, 160 / 3.6, 0.0, qs, vehicle.cg_height,
+                                     ls.curvature, ls.cant, ls.wind_side, factors=f)
+        assert 1.0 < dq / rigid < 1.3, (track, dq, rigid)
+
+
+def test_rail_acceleration_raises_and_braking_lowers_the_failure_probability():
+    # figure 6.3: P_G(acceleration) > P_G(constant speed) > P_G(deceleration), from the
+    # higher relative wind of the faster train; per sample and for the estimate (the same
+    # lines for the three: common random numbers)
+    vehicle = _rail_vehicle()
+    x = None
+    g, pf = {}, {}
+    for a in (1.0, 0.0, -1.0):
+        ls = dynamic.RailGustLimitState(vehicle, 24.0, 160 / 3.6, 0.0, "straight",
+                                        acceleration=a)
+        if x is None:
+            u = np.random.default_rng(3).standard_normal((8, ls.variables.dim))
+            u[:, 0] = np.linspace(0.5, 3.5, 8)
+            x = ls.variables.to_physical(u)
+        g[a] = ls(x)
+        pf[a] = dynamic.estimate_point(ls, np.random.default_rng(8), dynamic.Settings(
+            lines=10, max_lines=10, check_points=3))["pf"]
+    assert np.all(g[1.0] < g[0.0]) and np.all(g[0.0] < g[-1.0])
+    assert pf[1.0] > pf[0.0] > pf[-1.0] > 0.0, pf
+
+
+def test_rail_ci_build_covers_straight_track_and_both_curve_sides(tmp_path):
+    p = dynamic.RAIL_PRESETS["ci"]
+    s = dynamic.build_dynamic_surface(RAIL, tmp_path / "train.npz", p["mean_speed"],
+                                      p["vehicle_speed"], p["wind_angle"],
+                                      settings=p["settings"], seed=5)
+    assert s.conditions == ("straight", "curve_inner", "curve_outer")
+    assert s.metadata["model"] == "dynamic"
+    assert s.metadata["parameters"]["tracks"]["curve_inner"]["cant"] == 0.1
+    table = s.probability_table
+    assert np.all(table[1] >= table[0])            # P_G grows with u0
+    # figure 6.21: on the curve at speed (cant deficiency) wind from the inner side is worse
+    assert np.all(table[..., 1] >= table[..., 2])
+    with pytest.raises(ValueError, match="track case"):
+        dynamic.build_dynamic_surface(RAIL, tmp_path / "x.npz", p["mean_speed"],
+                                      p["vehicle_speed"], p["wind_angle"], ("wet",))
+    with pytest.raises(ValueError, match="acceleration"):
+        dynamic.build_dynamic_surface(CATALOGUE["truck"], tmp_path / "y.npz", p["mean_speed"],
+                                      p["vehicle_speed"], p["wind_angle"], ("wet",),
+                                      dynamic.Settings(acceleration=1.0))
+
+
+def _site_model(scale):
+    from cw_ros.wind.site_calibration import GustBin, SiteGustModel
+    b = GustBin(10.0, 40.0, 10, 500, 2.0, scale, 2.0, scale / 20.0, 3.0, 3.0, 0.02, 0.05,
+                2.0, 0.3)
+    return SiteGustModel(bins=(b,), block_s=600.0, bin_width=30.0, site={"z": 2.5, "z0": 0.05})
+
+
+def test_site_gust_model_replaces_the_half_normal_amplitude(tmp_path):
+    # section 7.2: the site's Weibull amplitudes (here one bin, shape 2, given scale) instead
+    # of eq. 2.74; larger site gusts give larger P_G at every grid point (same lines)
+    from scipy import stats
+    surfaces = {}
+    for scale in (6.0, 12.0):
+        settings = dynamic.Settings(lines=4, max_lines=4, target_cov=0.99, check_points=2,
+                                    subset_samples=20, gust_model=json.dumps(
+                                        _site_model(scale).to_json()))
+        amplitudes, meta = dynamic.site_amplitudes(settings, "truck", [20.0, 28.0], 0.05)
+        assert meta["kind"] == "site" and meta["section"] == "7.2"
+        ls = dynamic.make_limit_state("road", load_model(CATALOGUE["truck"]), 20.0, 80 / 3.6,
+                                      0.0, "wet", 0.05, settings, amplitudes[0])
+        q = np.array([0.1, 0.5, 0.9])
+        np.testing.assert_allclose(ls.variables.variables[0].distribution.ppf(q),
+                                   stats.weibull_min(2.0, scale=scale).ppf(q), rtol=1e-12)
+        surfaces[scale] = dynamic.build_dynamic_surface(
+            CATALOGUE["truck"], tmp_path / f"s{scale}.npz", np.array([20.0, 28.0]),
+            np.array([80.0, 100.0]) / 3.6, np.deg2rad([0.0, 30.0]), ("wet",), settings, seed=3)
+        assert surfaces[scale].metadata["gust_model"]["kind"] == "site"
+    assert np.all(surfaces[12.0].probability_table >= surfaces[6.0].probability_table)
+    assert np.any(surfaces[12.0].probability_table > surfaces[6.0].probability_table)

@@ -3,8 +3,9 @@
 ``build --model quasi-static [--vehicles DIR] [--classes ...] [--out DIR] [--samples N]
 [--seed S]`` writes ``<out>/<class>.npz`` for each class (atomically); the grid options exist so
 that a test can build a tiny surface.  ``build --model dynamic [--classes ...] [--preset ci|default]
-[--workers N] [--seed S]`` builds road classes by simulation (``cw_ros.surfaces.dynamic``) on the
-preset's grid and settings, resumable from ``<out>/<class>.npz.progress/`` (removed once the
+[--workers N] [--seed S] [--acceleration A]`` builds road classes and the train (straight track
+and the R = 2000 m curve, wind from either side) by simulation (``cw_ros.surfaces.dynamic``) on
+the preset's grid and settings, resumable from ``<out>/<class>.npz.progress/`` (removed once the
 surface is written) and the same for any ``--workers``.  ``show FILE`` prints the axes (u0 in
 m/s, v0 in km/h, alpha_w in degrees), the metadata and a small table of P_G.
 """
@@ -43,6 +44,9 @@ def register(subparsers):
     b.add_argument("--preset", choices=("ci", "default"), default="default",
                    help="dynamic model: grid and method settings (ci: a coarse grid with few "
                         "samples, for tests)")
+    b.add_argument("--acceleration", type=float, default=0.0,
+                   help="dynamic model, rail: the train's acceleration a_c in m/s^2 from the "
+                        "gust's onset (section 6.1.1: +1, or -1 for braking; default 0)")
     b.add_argument("--workers", type=int, default=1,
                    help="dynamic model: worker processes (the result does not depend on it)")
     b.add_argument("--vehicles", type=Path, default=None,
@@ -130,17 +134,27 @@ def _run_dynamic(args, catalogue):
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    rail = [n for n, v in catalogue.items() if v.kind != "road"]
-    if rail:
-        raise ValueError(f"--model dynamic builds road classes only; got {', '.join(rail)}")
-    preset = dynamic.PRESETS[args.preset]
+    import dataclasses
+
+    road = [n for n, v in catalogue.items() if v.kind == "road"]
+    if args.acceleration != 0.0 and road:
+        raise ValueError(f"--acceleration: rail only (section 6.1.1), got {', '.join(road)}")
+    gust_model = ""
+    if args.gust_model is not None:
+        from cw_ros.wind.site_calibration import load_site_model
+        # checked, then carried as its canonical JSON text (the build's key, the metadata)
+        gust_model = json.dumps(load_site_model(args.gust_model).to_json(), sort_keys=True,
+                                allow_nan=False)
     dtype = np.float64 if args.float64 else np.float32
     for name, vehicle in catalogue.items():
+        preset = dynamic.preset_for(vehicle, args.preset)
+        settings = dataclasses.replace(preset["settings"], acceleration=args.acceleration,
+                                       gust_model=gust_model)
         start = time.perf_counter()
         path = args.out / f"{name}.npz"
         surface = dynamic.build_dynamic_surface(
             vehicle, path, preset["mean_speed"], preset["vehicle_speed"], preset["wind_angle"],
-            preset["conditions"], preset["settings"], seed=args.seed,
+            preset["conditions"], settings, seed=args.seed,
             roughness_length=args.roughness_length or 0.05, workers=args.workers,
             preset=args.preset)
         save_surface(surface, path, probability_dtype=dtype)

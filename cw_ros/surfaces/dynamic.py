@@ -61,7 +61,7 @@ from cw_ros.reliability.form import form
 from cw_ros.reliability.line_sampling import line_sampling
 from cw_ros.reliability.result import generalised_beta
 from cw_ros.reliability.subset_simulation import subset_simulation
-from cw_ros.surfaces.limit_state import GustLimitState
+from cw_ros.surfaces.limit_state import RAIL_TRACKS, GustLimitState, RailGustLimitState
 from cw_ros.vehicles.road_vehicle import FRICTION
 
 MODEL_VERSION = "0.1"
@@ -98,6 +98,10 @@ class Settings:
     relaxed_below: float = 1e-4
     relaxed_cov: float = 1.0
     screen: bool = True          # first batch's lines at their near end first (module notes)
+    acceleration: float = 0.0    # a_c in m/s^2, rail only (section 6.1.1; RailGustLimitState)
+    # a site gust model (section 7.2, `crosswind site calibrate`), its JSON text, for the gust
+    # amplitude instead of eq. 2.74 (empty: eq. 2.74); the text keeps a build's key exact
+    gust_model: str = ""
 
     def check(self):
         """Validate; returns self."""
@@ -114,6 +118,8 @@ class Settings:
                              f"got {self.relaxed_below!r}, {self.relaxed_cov!r}")
         if not 0.5 < self.confidence < 1.0:
             raise ValueError(f"confidence must be in (0.5, 1), got {self.confidence!r}")
+        if not (math.isfinite(self.acceleration) and abs(self.acceleration) <= 5.0):
+            raise ValueError(f"acceleration must be in [-5, 5] m/s^2, got {self.acceleration!r}")
         if self.subset_samples % 10 or self.subset_samples < 20:
             raise ValueError(f"subset_samples must be a multiple of 10 and >= 20, got "
                              f"{self.subset_samples}")
@@ -132,6 +138,53 @@ PRESETS = {
                     wind_angle=np.deg2rad(np.arange(-90.0, 90.0 + 1e-9, 15.0)),
                     conditions=("dry", "wet"), settings=Settings()),
 }
+
+
+# Rail: the quasi-static train grid (0-300 km/h) and the three track cases (RAIL_TRACKS)
+RAIL_PRESETS = {
+    "ci": dict(mean_speed=np.array([22.0, 34.0]), vehicle_speed=np.array([120.0, 200.0]) / 3.6,
+               wind_angle=np.deg2rad([0.0, 30.0]), conditions=tuple(RAIL_TRACKS),
+               settings=PRESETS["ci"]["settings"]),
+    "default": dict(mean_speed=np.arange(2.0, 50.0 + 1e-9, 2.0),
+                    vehicle_speed=np.arange(0.0, 300.0 + 1e-9, 10.0) / 3.6,
+                    wind_angle=np.deg2rad(np.arange(-90.0, 90.0 + 1e-9, 15.0)),
+                    conditions=tuple(RAIL_TRACKS), settings=Settings()),
+}
+
+
+def preset_for(vehicle, name):
+    """The grid and settings of preset ``name`` for a catalogue vehicle (road or rail)."""
+    presets = RAIL_PRESETS if vehicle.kind == "rail" else PRESETS
+    if name not in presets:
+        raise ValueError(f"unknown preset {name!r}; known: {', '.join(presets)}")
+    return presets[name]
+
+
+def make_limit_state(kind, model, u0, v0, alpha, condition, roughness_length, settings,
+                     amplitude=None):
+    """The limit state of one grid point: road (``GustLimitState``) or rail."""
+    if kind == "rail":
+        return RailGustLimitState(model, u0, v0, alpha, condition, roughness_length,
+                                  acceleration=settings.acceleration, amplitude=amplitude)
+    return GustLimitState(model, u0, v0, alpha, FRICTION[condition], roughness_length,
+                          amplitude=amplitude)
+
+
+def site_amplitudes(settings, vehicle_class, mean_speed, roughness_length):
+    """Per-u0 amplitude distributions of ``settings.gust_model`` and their record.
+
+    ``(None, eq. 2.74 record)`` without one.  The site model's speeds are converted from the
+    class's reference height to the site's (``cw_ros.surfaces.build``, as the quasi-static
+    build does).
+    """
+    from cw_ros.aero.coefficients import coefficients_for
+    from cw_ros.surfaces.build import _site_amplitudes
+    from cw_ros.wind.site_calibration import parse_site_model
+    if not settings.gust_model:
+        return [None] * len(mean_speed), {"kind": "half-normal", "equations": "2.74-2.76"}
+    model = parse_site_model(json.loads(settings.gust_model))
+    z = coefficients_for(vehicle_class).reference_height
+    return _site_amplitudes(model, mean_speed, z, roughness_length)
 
 
 def point_seed(seed, vehicle_class, index):
@@ -321,6 +374,7 @@ def _column(job):
         import numba
         numba.set_num_threads(threads)
     from cw_ros.vehicles.catalogue import load_vehicle
+    from cw_ros.vehicles.rail_vehicle import RailVehicle
     from cw_ros.vehicles.ranking import load_model
     settings = Settings(**settings)
     progress_path = Path(progress_path)
@@ -335,8 +389,10 @@ def _column(job):
             raise ValueError(f"{progress_path}: written by a build with other settings; "
                              "delete the progress folder or use the same options")
         done = {int(k): v for k, v in record["points"].items()}
-    model = load_model(load_vehicle(vehicle_path))
+    vehicle = load_vehicle(vehicle_path)
+    model = RailVehicle.from_vehicle(vehicle) if vehicle.kind == "rail" else load_model(vehicle)
     iv, ia, ic = index
+    amplitudes, _ = site_amplitudes(settings, vehicle_class, mean_speed, roughness_length)
     neighbour = None
     new_points = 0
     for iu in range(len(mean_speed) - 1, -1, -1):
@@ -349,8 +405,8 @@ def _column(job):
             rec = dict(neighbour, method="monotone bound", n_calls=0, lines=0,
                        multiple_crossings=0)
         else:
-            ls = GustLimitState(model, mean_speed[iu], v0, alpha, FRICTION[condition],
-                                roughness_length)
+            ls = make_limit_state(vehicle.kind, model, mean_speed[iu], v0, alpha, condition,
+                                  roughness_length, settings, amplitudes[iu])
             # the column's seed: the same lines at every u0 (common random numbers, so the
             # roots of the upper neighbour are brackets here)
             rng = np.random.default_rng(point_seed(seed, vehicle_class, (iv, ia, ic)))
@@ -373,7 +429,7 @@ def job_key(job):
 
 
 def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_angle,
-                          conditions=("dry", "wet"), settings=None, seed=20150101,
+                          conditions=None, settings=None, seed=20150101,
                           roughness_length=0.05, workers=1, max_points=None, preset=None):
     """Build the P_G surface of one road class by simulation (module notes).
 
@@ -385,8 +441,9 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
         The surface file to be written; the progress folder is ``<out_path>.progress``.
     mean_speed, vehicle_speed, wind_angle : array_like
         Grid axes (m/s at the class's reference height, m/s, rad), each >= 2 values.
-    conditions : sequence of str
-        Road conditions (``road_vehicle.FRICTION``).
+    conditions : sequence of str, optional
+        Road conditions (``road_vehicle.FRICTION``; default dry, wet) or, for rail, track
+        cases (``limit_state.RAIL_TRACKS``; default all three).
     settings : Settings
     seed : int
     roughness_length : float
@@ -403,13 +460,20 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
     """
     from cw_ros.surfaces.surface import Surface, enforce_monotone
 
-    if vehicle.kind != "road":
-        raise ValueError(f"{vehicle.vehicle_class}: the dynamic builder covers road classes "
-                         "only (rail: a later session)")
+    rail = vehicle.kind == "rail"
+    known = RAIL_TRACKS if rail else FRICTION
+    if conditions is None:
+        conditions = tuple(RAIL_TRACKS) if rail else ("dry", "wet")
     settings = (settings or Settings()).check()
-    unknown = [c for c in conditions if c not in FRICTION]
+    _, gust_meta = site_amplitudes(settings, vehicle.vehicle_class, mean_speed,
+                                   roughness_length)
+    unknown = [c for c in conditions if c not in known]
     if unknown:
-        raise ValueError(f"unknown road condition {unknown[0]!r}; known: {', '.join(FRICTION)}")
+        raise ValueError(f"unknown {'track case' if rail else 'road condition'} {unknown[0]!r}"
+                         f" for {vehicle.vehicle_class}; known: {', '.join(known)}")
+    if settings.acceleration != 0.0 and not rail:
+        raise ValueError(f"acceleration: only the rail limit state has a varying speed, got "
+                         f"{settings.acceleration!r} m/s^2 for {vehicle.vehicle_class}")
     u0 = np.asarray(mean_speed, dtype=float)
     v0 = np.asarray(vehicle_speed, dtype=float)
     alpha = np.asarray(wind_angle, dtype=float)
@@ -457,12 +521,18 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
     metadata = {
         "model": "dynamic",
         "model_version": MODEL_VERSION,
-        "method": "per grid point: short FORM for the direction, line sampling with a "
-                  "second-crossing check, subset simulation on hand-over (cw_ros.surfaces."
+        "method": "per grid point: line sampling along the direction of Settings.direction "
+                  "with a second-crossing check, subset simulation on hand-over, a screen on "
+                  "the check grid where every line fails (P_G = 1), points below "
+                  f"{SKIP_BELOW:g} bounding the smaller u0 by monotonicity ('monotone "
+                  "bound'), cov target relaxed below Settings.relaxed_below (cw_ros.surfaces."
                   "dynamic); limit state cw_ros.surfaces.limit_state (1-cos gust, eq. 2.57, "
                   "amplitude eq. 2.74-2.76, duration eq. 2.77-2.79, coefficient factors, "
-                  "eq. 5.6)",
+                  + ("rail_vehicle, eq. 5.5; track cases RAIL_TRACKS, speed v0 + a_c (t - "
+                     "t_gust), section 6.1.1)" if rail else
+                     "eq. 5.6; records end 3 s after each sample's gust or at its failure)"),
         "methods_used": methods,
+        "gust_model": gust_meta,
         "vehicle_class": vehicle.vehicle_class,
         "preset": preset,
         "samples": {"limit_state_calls": int(calls), "settings": sdict},
@@ -479,14 +549,17 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
         "roughness_length": float(roughness_length),
         "above_range_probability": 1.0,
         "probability_floor": PROBABILITY_FLOOR,
-        "vehicle_speed_floor": 1.0,
+        "vehicle_speed_floor": 0.0 if rail else 1.0,
         "units": {"mean_speed": "m/s", "vehicle_speed": "m/s", "wind_angle": "rad",
                   "reference_height": "m", "roughness_length": "m"},
         "out_of_grid": "u0 above: above_range_probability; u0 below: value at the smallest u0;"
                        " v0 or alpha_w outside: maximum over that axis",
         "parameters": {"vehicle": vehicle.as_dict(),
                        "coefficients": _coefficients(vehicle).as_dict(),
-                       "friction": {c: FRICTION[c] for c in conditions}},
+                       **({"tracks": {c: dict(zip(("curvature", "cant", "wind_side"),
+                                                  RAIL_TRACKS[c])) for c in conditions},
+                           "acceleration": settings.acceleration} if rail else
+                          {"friction": {c: FRICTION[c] for c in conditions}})},
         "monotone_enforced": {"applied": bool(report["cells"] or report["upper_cells"]),
                               **report},
     }

@@ -72,6 +72,17 @@ SHORT = {"side_force": "C_S", "lift": "C_L", "rolling_moment": "C_Mx",
          "pitching_moment": "C_My", "yawing_moment": "C_Mz", "drag": "C_D"}
 
 
+def _amplitude(distribution, sigma_u):
+    """The variable ``A``: half-normal of scale ``sigma_u'`` (eq. 2.74) or a site's."""
+    if distribution is None:
+        return half_normal(sigma_u, name="A")
+    from cw_ros.reliability.variables import RandomVariable
+    if distribution.support()[0] < 0.0:
+        raise ValueError(f"amplitude: a gust amplitude distribution must be on [0, inf), got "
+                         f"support {distribution.support()}")
+    return RandomVariable(distribution, "A")
+
+
 def mean_gust_duration(u0, z, z0):
     """``T_bar`` in s (eq. 2.79) from the von Karman spectrum at height ``z`` (module notes)."""
     sigma = float(turbulence_std(u0, z, z0))
@@ -99,10 +110,17 @@ class GustLimitState:
     fast : bool
         With ``mode="combined"``, ``__call__`` simulates each sample only until ``SETTLE`` s
         after its gust or its first failure (``simulate(fast=True)``).
+    t_cap : float
+        Longest gust simulated in s (default ``T_CAP``; longer for comparisons with the
+        quasi-static model).
+    amplitude : scipy.stats frozen distribution, optional
+        The gust amplitude ``A`` in m/s instead of eq. 2.74-2.76: a site-calibrated one
+        (section 7.2, ``SiteGustModel.amplitude_distribution`` at the site's height; the
+        dynamic builder's ``Settings.gust_model``).  ``T`` given ``A`` stays eq. 2.77-2.79.
     """
 
     def __init__(self, model, u0, v0, alpha_w, friction, roughness_length=0.05,
-                 mode="combined", fast=True):
+                 mode="combined", fast=True, t_cap=T_CAP, amplitude=None):
         u0 = float(u0)
         if not (math.isfinite(u0) and 0.0 < u0 <= 60.0):
             raise ValueError(f"u0 must be in (0, 60] m/s, got {u0!r}")
@@ -122,12 +140,15 @@ class GustLimitState:
         # curves that are identically zero carry no uncertainty worth a dimension
         self.active = [k for k, name in enumerate(COEFFICIENT_NAMES)
                        if (getattr(c, name).at_90, getattr(c, name).shape) != (0.0, 0.0)]
-        variables = [half_normal(self.sigma_u, name="A"),
+        variables = [_amplitude(amplitude, self.sigma_u),
                      gust_duration_given_amplitude(0, self.sigma_u, self.mean_duration, "T")]
         variables += [normal(0.0, 1.0, name="u_" + SHORT[COEFFICIENT_NAMES[k]])
                       for k in self.active]
         self.variables = StochasticModel(variables)
-        self.t = np.arange(int(round((GUST_START + T_CAP + TAIL) / DT_IN)) + 1) * DT_IN
+        self.t_cap = float(t_cap)
+        if not (math.isfinite(self.t_cap) and 2.0 * DT_IN <= self.t_cap <= 600.0):
+            raise ValueError(f"t_cap must be in [{2 * DT_IN:g}, 600] s, got {t_cap!r}")
+        self.t = np.arange(int(round((GUST_START + self.t_cap + TAIL) / DT_IN)) + 1) * DT_IN
         self.n_calls = 0
 
     def factors(self, x):
@@ -148,7 +169,7 @@ class GustLimitState:
         """Wind histories (n, n_t) at the reference height, every ``DT_IN`` s."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         a = np.maximum(x[:, :1], 0.0)
-        dur = np.clip(x[:, 1:2], 2.0 * DT_IN, T_CAP)
+        dur = np.clip(x[:, 1:2], 2.0 * DT_IN, self.t_cap)
         tau = self.t[None, :] - GUST_START
         inside = (tau >= 0.0) & (tau <= dur)
         gust = np.where(inside, 0.5 * a * (1.0 - np.cos(2.0 * np.pi * tau / dur)), 0.0)
@@ -158,7 +179,7 @@ class GustLimitState:
     def durations(self, x):
         """Simulated time per sample in s: ``SETTLE`` s after its own gust has passed."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
-        return np.minimum(GUST_START + np.clip(x[:, 1], 2.0 * DT_IN, T_CAP) + SETTLE,
+        return np.minimum(GUST_START + np.clip(x[:, 1], 2.0 * DT_IN, self.t_cap) + SETTLE,
                           self.t[-1])
 
     def simulate(self, x, record_every=0, fast=False):
@@ -237,9 +258,13 @@ class RailGustLimitState:
         ``z0`` in m (eq. 2.76).
     acceleration : float
         ``a_c`` in m/s^2 (section 6.1.1: +1 accelerating, -1 braking, 0 constant speed).
-        The speed is ``v(t) = v0 + a_c (t - GUST_START)`` (eq. 3.6 with its time origin at the
-        gust's onset, an estimate: the text does not give the origin), held at 0 once the
-        train has stopped; the track accelerations (eq. 4.40-4.41) follow ``v(t)``.
+        The speed is ``v0`` up to the gust's onset and ``v0 + a_c (t - GUST_START)`` from it
+        (eq. 3.6 with its time origin at the onset, an estimate: the text does not give the
+        origin; a speed change before the onset would only change the mean-wind phase), held
+        at 0 once the train has stopped; the track accelerations (eq. 4.40-4.41) follow
+        ``v(t)``.
+    t_cap, amplitude
+        As :class:`GustLimitState`.
 
     Assumptions and validity: those of ``rail_vehicle`` (no track irregularity here) and of
     :class:`GustLimitState`'s wind; quasi-steady loads (no admittance); ``T`` capped at
@@ -249,7 +274,7 @@ class RailGustLimitState:
     mode = "unloading"
 
     def __init__(self, vehicle, u0, v0, alpha_w, track="straight", roughness_length=0.05,
-                 acceleration=0.0):
+                 acceleration=0.0, t_cap=T_CAP, amplitude=None):
         from cw_ros.aero.coefficients import coefficients_for
 
         u0 = float(u0)
@@ -274,13 +299,17 @@ class RailGustLimitState:
         self.active = [k for k, name in enumerate(RAIL_COEFFICIENTS)
                        if getattr(c, name) is not None
                        and (getattr(c, name).at_90, getattr(c, name).shape) != (0.0, 0.0)]
-        variables = [half_normal(self.sigma_u, name="A"),
+        variables = [_amplitude(amplitude, self.sigma_u),
                      gust_duration_given_amplitude(0, self.sigma_u, self.mean_duration, "T")]
         variables += [normal(0.0, 1.0, name="u_" + SHORT[RAIL_COEFFICIENTS[k]])
                       for k in self.active]
         self.variables = StochasticModel(variables)
-        self.t = np.arange(int(round((GUST_START + T_CAP + TAIL) / DT_IN)) + 1) * DT_IN
-        self.speed = np.maximum(self.v0 + self.acceleration * (self.t - GUST_START), 0.0)
+        self.t_cap = float(t_cap)
+        if not (math.isfinite(self.t_cap) and 2.0 * DT_IN <= self.t_cap <= 600.0):
+            raise ValueError(f"t_cap must be in [{2 * DT_IN:g}, 600] s, got {t_cap!r}")
+        self.t = np.arange(int(round((GUST_START + self.t_cap + TAIL) / DT_IN)) + 1) * DT_IN
+        self.speed = np.maximum(
+            self.v0 + self.acceleration * np.maximum(self.t - GUST_START, 0.0), 0.0)
         from cw_ros.vehicles.track import track_plane_accelerations
         self.a_y, self.a_z = track_plane_accelerations(self.speed, self.curvature, self.cant)
         self.n_calls = 0
