@@ -264,3 +264,45 @@ def test_site_gust_model_replaces_the_half_normal_amplitude(tmp_path):
         assert surfaces[scale].metadata["gust_model"]["kind"] == "site"
     assert np.all(surfaces[12.0].probability_table >= surfaces[6.0].probability_table)
     assert np.any(surfaces[12.0].probability_table > surfaces[6.0].probability_table)
+
+
+def test_turbulence_option_with_zero_noise_is_the_mean_gust_shape():
+    # eq. 2.59 with u' = 0: u0 + A rho(t - t_B), rho the von Karman correlation along the
+    # vehicle's path in the frozen field (cw_ros.wind.spectra, independent of the gust code):
+    # separation r = |(u0 + v sin a, v cos a)| |tau|, c the along-wind cosine,
+    # rho = c^2 f(r) + (1 - c^2) g(r)
+    from cw_ros.surfaces import limit_state
+    from cw_ros.wind.spectra import longitudinal_correlation, transverse_correlation
+    u0, v0, a = 20.0, 80 / 3.6, 0.3
+    ls = GustLimitState(load_model(CATALOGUE["truck"]), u0, v0, a, 0.5, turbulence=True)
+    assert ls.variables.dim > 280 and "T" not in ls.variables.names
+    x = np.zeros((1, ls.variables.dim))
+    x[0, 0] = 9.0
+    wind = ls.winds(x)[0]
+    tau = ls.t - limit_state.T_PEAK_TURBULENT
+    dx, dy = (u0 + v0 * np.sin(a)) * tau, v0 * np.cos(a) * tau
+    r = np.hypot(dx, dy)
+    c2 = np.divide(dx * dx, r * r, out=np.ones_like(r), where=r > 0)
+    rho = (c2 * longitudinal_correlation(r / ls.length_scale)
+           + (1 - c2) * transverse_correlation(r / ls.length_scale))
+    ramp = np.minimum(ls.t / limit_state.RAMP, 1.0)
+    np.testing.assert_allclose(wind, ramp * (u0 + 9.0 * rho), rtol=0, atol=1e-6)
+    # with noise: the amplitude at t_B exactly, a stationary point there, and g depends on it
+    u = np.random.default_rng(2).standard_normal((3, ls.variables.dim))
+    xs = ls.variables.to_physical(u)
+    w = ls.winds(xs)
+    np.testing.assert_allclose(w[:, ls.i_peak], u0 + np.maximum(xs[:, 0], 0), atol=1e-9)
+    np.testing.assert_allclose(w[:, ls.i_peak + 1], w[:, ls.i_peak - 1], atol=1e-9)
+    assert w.std(axis=1).min() > 0.2 * ls.sigma_u
+    assert np.all(np.isfinite(ls(xs)))
+
+
+def test_rail_point_with_turbulence_is_estimated():
+    # the rail limit state with ~290 inputs: line sampling along A still works, P_G in (0, 1)
+    vehicle = _rail_vehicle()
+    settings = dynamic.Settings(lines=6, max_lines=6, check_points=3, turbulence=True)
+    ls = dynamic.make_limit_state("rail", vehicle, 26.0, 160 / 3.6, 0.0, "straight", 0.05,
+                                  settings)
+    assert ls.variables.dim > 280
+    rec = dynamic.estimate_point(ls, np.random.default_rng(1), settings)
+    assert 0.0 < rec["pf"] < 1.0 and rec["method"] == "line_sampling"

@@ -47,6 +47,9 @@ def register(subparsers):
     b.add_argument("--acceleration", type=float, default=0.0,
                    help="dynamic model, rail: the train's acceleration a_c in m/s^2 from the "
                         "gust's onset (section 6.1.1: +1, or -1 for braking; default 0)")
+    b.add_argument("--turbulence", action="store_true",
+                   help="dynamic model: the constrained gust on NONAR turbulence (eq. 2.59) in "
+                        "place of the 1-cos gust")
     b.add_argument("--workers", type=int, default=1,
                    help="dynamic model: worker processes (the result does not depend on it)")
     b.add_argument("--vehicles", type=Path, default=None,
@@ -149,7 +152,7 @@ def _run_dynamic(args, catalogue):
     for name, vehicle in catalogue.items():
         preset = dynamic.preset_for(vehicle, args.preset)
         settings = dataclasses.replace(preset["settings"], acceleration=args.acceleration,
-                                       gust_model=gust_model)
+                                       gust_model=gust_model, turbulence=args.turbulence)
         start = time.perf_counter()
         path = args.out / f"{name}.npz"
         surface = dynamic.build_dynamic_surface(

@@ -102,6 +102,9 @@ class Settings:
     # a site gust model (section 7.2, `crosswind site calibrate`), its JSON text, for the gust
     # amplitude instead of eq. 2.74 (empty: eq. 2.74); the text keeps a build's key exact
     gust_model: str = ""
+    # the constrained gust on NONAR turbulence (eq. 2.50-2.55, 2.59) instead of the 1-cos gust,
+    # the turbulence as one standard normal per wind sample (limit_state module notes)
+    turbulence: bool = False
 
     def check(self):
         """Validate; returns self."""
@@ -165,9 +168,10 @@ def make_limit_state(kind, model, u0, v0, alpha, condition, roughness_length, se
     """The limit state of one grid point: road (``GustLimitState``) or rail."""
     if kind == "rail":
         return RailGustLimitState(model, u0, v0, alpha, condition, roughness_length,
-                                  acceleration=settings.acceleration, amplitude=amplitude)
+                                  acceleration=settings.acceleration, amplitude=amplitude,
+                                  turbulence=settings.turbulence)
     return GustLimitState(model, u0, v0, alpha, FRICTION[condition], roughness_length,
-                          amplitude=amplitude)
+                          amplitude=amplitude, turbulence=settings.turbulence)
 
 
 def site_amplitudes(settings, vehicle_class, mean_speed, roughness_length):

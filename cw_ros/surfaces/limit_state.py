@@ -26,9 +26,23 @@ The wind history (deterministic gust shape, the first step the issue asks for): 
 ``u0`` ramped in over ``RAMP`` s, then the "1-cos" gust of eq. 2.57 of amplitude ``A`` and
 duration ``min(T, T_CAP)`` starting at ``GUST_START``; the record ends ``TAIL`` s after the longest
 possible gust, the same for every sample (so ``g`` of a sample never depends on the batch it is
-evaluated in).  The constrained stochastic gust on NONAR turbulence (eq. 2.59-2.64) is *not yet*
-used: the turbulence would add several hundred variables (section 5.3) and is left for a later
-session.  Loads: quasi-steady, eq. 3.45-3.46, inside the vehicle kernels (no admittance:
+evaluated in).
+
+With ``turbulence=True`` the wind is instead the constrained stochastic gust on NONAR turbulence
+(eq. 2.50-2.55, 2.59; ``cw_ros.wind.turbulence.nonar_from_noise``, ``cw_ros.wind.gusts``): the
+turbulence is the NONAR recursion of one standard normal per wind sample (``xi_0 ...``, 281 for
+the 14-s record: the "several hundred" variables of section 5.3), von Karman along the
+vehicle's path in the frozen field (Taylor) at ``sigma_u'`` and ``L_u'x`` (eq. 2.76, 3.41);
+the gust of amplitude ``A`` is imposed at ``T_PEAK_TURBULENT`` with zero slope by Gaussian
+conditioning with the turbulence's own correlation (Bierbooms' consistent form); the gust's
+time scale then comes from that correlation, so ``T`` is not an input.  The fluctuation is
+faded in with the mean's ramp (the first ``RAMP`` s) and the wind clipped to [0, 100] m/s.
+With every ``xi`` at zero the wind is the mean gust shape ``u0 + A rho(t - t_B)``.
+Assumptions: Gaussian turbulence; ``t_B`` is a stationary point of each record, not always its
+maximum (no redraw, which would make ``g`` depend on more than ``x``); the record is simulated
+in full (the turbulence goes on after the gust).
+
+Loads: quasi-steady, eq. 3.45-3.46, inside the vehicle kernels (no admittance:
 conservative for short gusts).  Vehicle: ``road_vehicle`` (car, van, bus, truck) or
 ``car_trailer`` (both trailers; the factors act on the trailer, the exposed unit, the car's
 coefficients stay nominal), with the PID driver of section 4.1.4 and constant speed.
@@ -83,6 +97,54 @@ def _amplitude(distribution, sigma_u):
     return RandomVariable(distribution, "A")
 
 
+T_PEAK_TURBULENT = GUST_START + 0.5 * T_CAP   # s, t_B of the constrained gust (turbulence)
+
+
+def _variables(ls, amplitude, names, turbulence, speed, roughness_length):
+    """The random inputs of a grid point, set up on the limit state ``ls``.
+
+    ``A``, ``T`` (not with turbulence), the coefficient factors' normals and, with
+    ``turbulence``, one standard normal per wind sample (the NONAR noise).
+    """
+    from cw_ros.wind.gusts import frozen_turbulence_correlation, gust_columns
+    from cw_ros.wind.turbulence import frozen_path
+
+    ls.turbulence = bool(turbulence)
+    variables = [_amplitude(amplitude, ls.sigma_u)]
+    if not ls.turbulence:
+        variables.append(gust_duration_given_amplitude(0, ls.sigma_u, ls.mean_duration, "T"))
+    ls.first_factor = len(variables)
+    variables += [normal(0.0, 1.0, name="u_" + SHORT[names[k]]) for k in ls.active]
+    if ls.turbulence:
+        ls.first_noise = len(variables)
+        variables += [normal(0.0, 1.0, name=f"xi_{i}") for i in range(ls.t.size)]
+        z = ls.coefficients.reference_height
+        ls.length_scale = float(along_wind_length_scale(z, roughness_length))
+        # the turbulence at the full mean wind along the vehicle's path (Taylor), its own
+        # correlation as the gust characteristic (Bierbooms' consistent form, cw_ros.wind.gusts)
+        ls.path = frozen_path(np.full(ls.t.size, ls.u0), DT_IN, speed, ls.alpha_w)
+        ls.i_peak = int(round(T_PEAK_TURBULENT / DT_IN))
+        ls.columns = gust_columns(ls.t.size, ls.i_peak,
+                                  frozen_turbulence_correlation(ls.path, ls.length_scale))
+    return StochasticModel(variables)
+
+
+def _constrained_winds(ls, x):
+    """Wind histories (n, n_t) with turbulence (module notes).
+
+    The mean ramp plus the constrained gust of amplitude ``A`` at ``T_PEAK_TURBULENT`` on the
+    NONAR turbulence of the noise in ``x`` (eq. 2.50-2.55, 2.59), faded in over the ramp.
+    """
+    from cw_ros.wind.gusts import constrained_gust
+    from cw_ros.wind.turbulence import nonar_from_noise
+
+    noise = x[:, ls.first_noise:ls.first_noise + ls.t.size]
+    turb = nonar_from_noise(ls.path, ls.sigma_u, ls.length_scale, noise)
+    fluct = constrained_gust(turb, ls.i_peak, np.maximum(x[:, 0], 0.0), ls.columns)
+    ramp = np.minimum(ls.t / RAMP, 1.0)
+    return np.clip(ramp * ls.u0 + ramp * fluct, 0.0, 100.0)
+
+
 def mean_gust_duration(u0, z, z0):
     """``T_bar`` in s (eq. 2.79) from the von Karman spectrum at height ``z`` (module notes)."""
     sigma = float(turbulence_std(u0, z, z0))
@@ -117,10 +179,12 @@ class GustLimitState:
         The gust amplitude ``A`` in m/s instead of eq. 2.74-2.76: a site-calibrated one
         (section 7.2, ``SiteGustModel.amplitude_distribution`` at the site's height; the
         dynamic builder's ``Settings.gust_model``).  ``T`` given ``A`` stays eq. 2.77-2.79.
+    turbulence : bool
+        The constrained gust on NONAR turbulence (module notes) instead of the 1-cos gust.
     """
 
     def __init__(self, model, u0, v0, alpha_w, friction, roughness_length=0.05,
-                 mode="combined", fast=True, t_cap=T_CAP, amplitude=None):
+                 mode="combined", fast=True, t_cap=T_CAP, amplitude=None, turbulence=False):
         u0 = float(u0)
         if not (math.isfinite(u0) and 0.0 < u0 <= 60.0):
             raise ValueError(f"u0 must be in (0, 60] m/s, got {u0!r}")
@@ -140,22 +204,19 @@ class GustLimitState:
         # curves that are identically zero carry no uncertainty worth a dimension
         self.active = [k for k, name in enumerate(COEFFICIENT_NAMES)
                        if (getattr(c, name).at_90, getattr(c, name).shape) != (0.0, 0.0)]
-        variables = [_amplitude(amplitude, self.sigma_u),
-                     gust_duration_given_amplitude(0, self.sigma_u, self.mean_duration, "T")]
-        variables += [normal(0.0, 1.0, name="u_" + SHORT[COEFFICIENT_NAMES[k]])
-                      for k in self.active]
-        self.variables = StochasticModel(variables)
         self.t_cap = float(t_cap)
         if not (math.isfinite(self.t_cap) and 2.0 * DT_IN <= self.t_cap <= 600.0):
             raise ValueError(f"t_cap must be in [{2 * DT_IN:g}, 600] s, got {t_cap!r}")
         self.t = np.arange(int(round((GUST_START + self.t_cap + TAIL) / DT_IN)) + 1) * DT_IN
+        self.variables = _variables(self, amplitude, COEFFICIENT_NAMES, turbulence,
+                                    self.speed, roughness_length)
         self.n_calls = 0
 
     def factors(self, x):
         """Coefficient factors (n, 6) from the physical points (module notes)."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         out = np.ones((x.shape[0], 6))
-        u = {k: x[:, 2 + i] for i, k in enumerate(self.active)}
+        u = {k: x[:, self.first_factor + i] for i, k in enumerate(self.active)}
         rho = self.coefficients.side_roll_correlation
         if 0 in u and 2 in u:
             u[2] = rho * u[0] + math.sqrt(1.0 - rho * rho) * u[2]
@@ -168,6 +229,8 @@ class GustLimitState:
     def winds(self, x):
         """Wind histories (n, n_t) at the reference height, every ``DT_IN`` s."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
+        if self.turbulence:
+            return _constrained_winds(self, x)
         a = np.maximum(x[:, :1], 0.0)
         dur = np.clip(x[:, 1:2], 2.0 * DT_IN, self.t_cap)
         tau = self.t[None, :] - GUST_START
@@ -179,6 +242,8 @@ class GustLimitState:
     def durations(self, x):
         """Simulated time per sample in s: ``SETTLE`` s after its own gust has passed."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
+        if self.turbulence:      # the turbulence goes on: the whole record
+            return np.full(x.shape[0], self.t[-1])
         return np.minimum(GUST_START + np.clip(x[:, 1], 2.0 * DT_IN, self.t_cap) + SETTLE,
                           self.t[-1])
 
@@ -263,8 +328,9 @@ class RailGustLimitState:
         origin; a speed change before the onset would only change the mean-wind phase), held
         at 0 once the train has stopped; the track accelerations (eq. 4.40-4.41) follow
         ``v(t)``.
-    t_cap, amplitude
-        As :class:`GustLimitState`.
+    t_cap, amplitude, turbulence
+        As :class:`GustLimitState` (with ``turbulence`` the path in the frozen field follows
+        ``v(t)``).
 
     Assumptions and validity: those of ``rail_vehicle`` (no track irregularity here) and of
     :class:`GustLimitState`'s wind; quasi-steady loads (no admittance); ``T`` capped at
@@ -274,7 +340,7 @@ class RailGustLimitState:
     mode = "unloading"
 
     def __init__(self, vehicle, u0, v0, alpha_w, track="straight", roughness_length=0.05,
-                 acceleration=0.0, t_cap=T_CAP, amplitude=None):
+                 acceleration=0.0, t_cap=T_CAP, amplitude=None, turbulence=False):
         from cw_ros.aero.coefficients import coefficients_for
 
         u0 = float(u0)
@@ -299,11 +365,6 @@ class RailGustLimitState:
         self.active = [k for k, name in enumerate(RAIL_COEFFICIENTS)
                        if getattr(c, name) is not None
                        and (getattr(c, name).at_90, getattr(c, name).shape) != (0.0, 0.0)]
-        variables = [_amplitude(amplitude, self.sigma_u),
-                     gust_duration_given_amplitude(0, self.sigma_u, self.mean_duration, "T")]
-        variables += [normal(0.0, 1.0, name="u_" + SHORT[RAIL_COEFFICIENTS[k]])
-                      for k in self.active]
-        self.variables = StochasticModel(variables)
         self.t_cap = float(t_cap)
         if not (math.isfinite(self.t_cap) and 2.0 * DT_IN <= self.t_cap <= 600.0):
             raise ValueError(f"t_cap must be in [{2 * DT_IN:g}, 600] s, got {t_cap!r}")
@@ -312,13 +373,15 @@ class RailGustLimitState:
             self.v0 + self.acceleration * np.maximum(self.t - GUST_START, 0.0), 0.0)
         from cw_ros.vehicles.track import track_plane_accelerations
         self.a_y, self.a_z = track_plane_accelerations(self.speed, self.curvature, self.cant)
+        self.variables = _variables(self, amplitude, RAIL_COEFFICIENTS, turbulence,
+                                    self.speed, roughness_length)
         self.n_calls = 0
 
     def factors(self, x):
         """Coefficient factors (n, 3) on side force, lift, rolling moment."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         out = np.ones((x.shape[0], 3))
-        u = {k: x[:, 2 + i] for i, k in enumerate(self.active)}
+        u = {k: x[:, self.first_factor + i] for i, k in enumerate(self.active)}
         rho = self.coefficients.side_roll_correlation
         if 0 in u and 2 in u:
             u[2] = rho * u[0] + math.sqrt(1.0 - rho * rho) * u[2]

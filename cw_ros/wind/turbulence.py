@@ -376,6 +376,27 @@ def nonar_numpy(path, sigma, length_scale, noise, order=DEFAULT_ORDER, component
     return out
 
 
+def nonar_from_noise(path, sigma, length_scale, noise, order=DEFAULT_ORDER):
+    """The NONAR recursion of :func:`nonar` (numba) on given standard normals ``noise``.
+
+    ``path`` from :func:`frozen_path` (along-wind component ``"u"``), ``sigma`` per sample in
+    m/s, ``noise`` of shape ``(m, n)``.  The output is linear in ``noise``, so a limit state can
+    carry the turbulence as ``n`` standard normal inputs (section 5.3).
+    """
+    noise = np.ascontiguousarray(np.atleast_2d(np.asarray(noise, dtype=float)))
+    path = np.asarray(path, dtype=float)
+    n = noise.shape[1]
+    sigma = _history("sigma_u", sigma, n)
+    if path.shape != (n, 2) or np.any(sigma < 0.0) or not np.all(np.isfinite(noise)):
+        raise ValueError(f"nonar_from_noise: need path ({n}, 2), sigma >= 0 and finite noise, "
+                         f"got path {path.shape}")
+    out = np.empty_like(noise)
+    q_step, f_tab, g_tab = _correlation_tables()
+    _nonar_kernel(sigma, np.ascontiguousarray(path[:, 0]), np.ascontiguousarray(path[:, 1]),
+                  1.0 / float(length_scale), q_step, f_tab, g_tab, int(order), noise, out)
+    return out
+
+
 def nonar(mean_speed_history, dt, sigma_u, length_scale, rng, vehicle_speed_history=None,
           alpha_w=0.0, order=DEFAULT_ORDER, n_realisations=None, component="u"):
     """Nonstationary turbulence by the NONAR method (eq. 2.50-2.55), numba recursion.
