@@ -30,6 +30,25 @@ falls below ``SKIP_BELOW``, the smaller ``u0`` of the column are not simulated: 
 point's estimate and bound (P_G is monotone in ``u0``, so that is an upper value; marked
 ``monotone bound`` per point).  ``bench/bench_surface_build.py`` measures the saving.
 
+Cheaper points (measured in ``bench/bench_surface_build.py``):
+
+- **Screen where P_G = 1.**  Where the upper neighbour's estimate is 1 (or at a column's first
+  point), the first batch's lines are first evaluated on line sampling's check grid only
+  (``_screen``); if every line fails on all of it, line sampling would return 1, and so does
+  the screen at ``lines x check_points`` short calls (records stop at the first failure)
+  instead of the root searches.  Marked ``line_sampling (grid fails)`` per point.
+- **Relaxed cov far below the warning levels.**  Below ``Settings.relaxed_below`` (1e-4, 50 x
+  below the advisory level) the target cov is ``Settings.relaxed_cov``; the estimate's cov
+  (and so its upper bound) is stored per point and the worst one in the metadata.
+- **Short records** (``GustLimitState(fast=True)``): each sample ends ``SETTLE`` s after its
+  own gust and at its first failure.
+
+Options of the limit state (``Settings``): rail (``RailGustLimitState``: straight track and the
+R = 2000 m curve with 100 mm cant, wind from the inner or outer side, as conditions), the
+train's acceleration or braking (``acceleration``, section 6.1.1), a site-calibrated gust
+amplitude (``gust_model``, section 7.2) and the constrained gust on NONAR turbulence
+(``turbulence``).
+
 Common random numbers along ``u0``: every point of a column draws from the column's seed, so the
 same lines are used at every ``u0`` and each line starts its secant search at its own root of
 the upper neighbour (the root moves little between neighbouring ``u0``).
