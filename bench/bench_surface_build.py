@@ -61,14 +61,16 @@ def project(name, n_columns):
         x = ls.variables.to_physical(u)
         ls(x[:2])
         ls.modes(x[:2])                           # compiled before timing
-        t0 = time.perf_counter()
+        # CPU time of this process (run with NUMBA_NUM_THREADS=1): on a shared machine the
+        # wall time also counts the other users' load
+        t0 = time.process_time()
         ls.modes(x, fast=False)
-        t1 = time.perf_counter()
+        t1 = time.process_time()
         ls(x)
-        t2 = time.perf_counter()
-        print(f"{name}: 64 samples (u0 24, 80 km/h, wet, A from -1 to 4 sigma): full records "
-              f"{(t1 - t0) / 64 * 1e3:.1f} ms/sim, fast {(t2 - t1) / 64 * 1e3:.1f} ms/sim, "
-              f"x{(t1 - t0) / (t2 - t1):.2f}")
+        t2 = time.process_time()
+        print(f"{name}: 64 samples (u0 24, 80 km/h, wet, A from -1 to 4 sigma), CPU time: full "
+              f"records {(t1 - t0) / 64 * 1e3:.1f} ms/sim, fast {(t2 - t1) / 64 * 1e3:.1f} "
+              f"ms/sim, x{(t1 - t0) / (t2 - t1):.2f}")
     n_all = v0.size * alpha.size * len(conditions)
     rng = np.random.default_rng(2015)
     picks = rng.choice(n_all, size=n_columns, replace=False)
@@ -77,23 +79,26 @@ def project(name, n_columns):
         iv, rest = divmod(int(k), alpha.size * len(conditions))
         ia, ic = divmod(rest, len(conditions))
         with tempfile.TemporaryDirectory() as tmp:
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             s = dynamic.build_dynamic_surface(vehicle, Path(tmp) / "s.npz", u0,
                                               v0[[iv, iv]] + [0.0, 0.1], alpha[[ia, ia]]
                                               + [0.0, 1e-3], (conditions[ic],),
                                               preset["settings"], seed=1, workers=1)
             # 4 columns (2 v0 x 2 alpha_w, nearly the same): report per column
-            walls.append((time.perf_counter() - start) / 4)
+            walls.append((time.process_time() - cpu) / 4)
             calls.append(s.metadata["samples"]["limit_state_calls"] / 4)
         print(f"  column v0 {v0[iv] * 3.6:.0f} km/h, alpha_w {np.degrees(alpha[ia]):.0f} deg, "
-              f"{conditions[ic]}: {walls[-1]:.1f} s, {calls[-1]:.0f} calls, methods "
+              f"{conditions[ic]}: CPU {walls[-1]:.1f} s, wall "
+              f"{(time.perf_counter() - start) / 4:.1f} s, {calls[-1]:.0f} calls, "
+              f"{walls[-1] / max(calls[-1], 1) * 1e3:.1f} ms/call, methods "
               f"{s.metadata['methods_used']}", flush=True)
     per = float(np.mean(walls))
     print(f"{name}: default grid {u0.size} u0 x {v0.size} v0 x {alpha.size} alpha_w x "
-          f"{len(conditions)} = {u0.size * n_all} points in {n_all} columns; measured "
+          f"{len(conditions)} = {u0.size * n_all} points in {n_all} columns; measured CPU "
           f"{per:.1f} s/column ({np.mean(calls):.0f} calls) over {len(walls)} x 4 columns, 1 "
-          f"process; projection (product, not measured): {n_all} x {per:.1f} s = "
-          f"{n_all * per / 3600:.2f} h on one core, {n_all * per / 7200:.2f} h on two")
+          f"thread; projection (product, not measured): {n_all} x {per:.1f} s = "
+          f"{n_all * per / 3600:.2f} h on one core, {n_all * per / 7200:.2f} h on two "
+          "(columns are independent: two workers)")
 
 
 def main():

@@ -91,6 +91,7 @@ PROBABILITY_FLOOR = 1e-12
 # point (g / slope beyond the first); an estimate, about the combined g's fall per unit of c
 # near the crossings of the car and the truck (0.45 over c = 0..2.5 for the car at 24 m/s)
 WARM_SLOPE = 0.2
+EARLY_HANDOVER = 2.0      # projected cov / target above which line sampling stops early
 LINE_C_MAX = 8.0          # line_sampling's default search range |c| <= c_max
 
 
@@ -356,6 +357,13 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
         pf = float(p.mean())
         cov = float(p.std(ddof=1) / math.sqrt(p.size) / pf) if pf > 0.0 else float("inf")
         if cov <= target(pf) or pf < PROBABILITY_FLOOR:
+            break
+        # cov falls as 1/sqrt(lines): hand over at once where even max_lines would leave it
+        # above EARLY_HANDOVER x the target (the methods are unbiased either way; this only
+        # saves the lines that would be discarded)
+        if cov * math.sqrt(n_lines / settings.max_lines) > EARLY_HANDOVER * target(pf):
+            break
+        if multi > HANDOVER_FRACTION * n_lines:
             break
     method = "line_sampling"
     if (multi > HANDOVER_FRACTION * n_lines
