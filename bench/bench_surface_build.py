@@ -18,9 +18,11 @@ wet; u0 from 8 to 32 m/s every 4 m/s) is built twice in this process, timed the 
 - ``share=True``: the column from the largest u0 down, each point starting its secant search at
   its upper neighbour's index, and points below ``SKIP_BELOW`` bounded by monotonicity.
 
-Both use the same per-point seeds.  Printed: wall time and limit-state calls per point, and the
-ratio.  The default set's total is then a product of measured numbers (cost per simulated point
-times points), marked as an estimate: nothing of it is extrapolated into the ratios.
+Both use the same per-point seeds.  Printed: CPU time of this process (run it with
+``NUMBA_NUM_THREADS=1``; on a shared machine wall time counts the others' load) and limit-state
+calls per point, and the ratio.  The default set's total is then a product of measured numbers
+(cost per simulated point times points), marked as an estimate: nothing of it is extrapolated
+into the ratios.
 """
 
 import dataclasses
@@ -40,11 +42,11 @@ from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue 
 
 def column(vehicle, mean_speed, settings):
     with tempfile.TemporaryDirectory() as tmp:
-        start = time.perf_counter()
+        start = time.process_time()   # CPU time (NUMBA_NUM_THREADS=1): robust to other load
         s = dynamic.build_dynamic_surface(vehicle, Path(tmp) / "s.npz", mean_speed,
                                           np.array([80.0, 90.0]) / 3.6, np.array([0.0, 0.1]),
                                           ("wet",), settings, seed=1)
-        return time.perf_counter() - start, s
+        return time.process_time() - start, s
 
 
 def project(name, n_columns):
