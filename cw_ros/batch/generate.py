@@ -58,17 +58,18 @@ class Written:
 
 def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, scheduler=None,
              roughness_length=0.05, probability_dtype=np.float32, log_dir=None,
-             on_progress=None, on_written=None, grid=None):
+             on_progress=None, on_written=None, grid=None, settings=None):
     """Build, write and log the dynamic surface of every class of ``catalogue``.
 
     Parameters
     ----------
     catalogue : dict
-        Class name -> ``Vehicle`` (road classes).
+        Class name -> ``Vehicle`` (road classes and the train).
     out_dir : path
         Folder of the ``<class>.npz`` files.
     preset : str
-        ``cw_ros.surfaces.dynamic.PRESETS`` key.
+        A key of ``cw_ros.surfaces.dynamic.PRESETS`` (road) and ``RAIL_PRESETS`` (rail);
+        ``dynamic.preset_for`` picks the vehicle's.
     log_dir : path or None
         Folder of the MCAP build logs (``<log_dir>/<class>``, rosbag2 layout); None: none.
     on_progress : callable, optional
@@ -78,6 +79,9 @@ def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, sch
     grid : dict, optional
         Axes replacing the preset's (``mean_speed``, ``vehicle_speed``, ``wind_angle`` in SI
         units, ``conditions``); the method settings stay the preset's.
+    settings : dict, optional
+        ``dynamic.Settings`` fields replacing the preset's (``acceleration``, ``gust_model``,
+        ``turbulence``, ...), recorded in each file's metadata.
 
     Returns
     -------
@@ -87,31 +91,22 @@ def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, sch
     from cw_ros.surfaces import dynamic
     from cw_ros.surfaces.io import save_surface
 
-    if preset not in dynamic.PRESETS:
+    if preset not in dynamic.PRESETS or preset not in dynamic.RAIL_PRESETS:
         raise ValueError(f"preset must be one of {', '.join(dynamic.PRESETS)}, got {preset!r}")
-    rail = [n for n, v in catalogue.items() if v.kind != "road"]
-    if rail:
-        raise ValueError(f"the dynamic model builds road classes only; got {', '.join(rail)}")
-    grid = dict(dynamic.PRESETS[preset], **{k: v for k, v in (grid or {}).items()
-                                            if v is not None and len(v)})
-    for key in ("mean_speed", "vehicle_speed", "wind_angle"):
-        axis = np.asarray(grid[key], dtype=float)
-        if axis.ndim != 1 or axis.size < 2 or not np.all(np.diff(axis) > 0):
-            raise ValueError(f"grid {key} must have >= 2 strictly increasing values, got "
-                             f"{axis.tolist()}")
-        grid[key] = axis
-    grid["conditions"] = tuple(grid["conditions"])
+    grids = {name: _grid(dynamic.preset_for(vehicle, preset), grid, settings)
+             for name, vehicle in catalogue.items()}
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     names = list(catalogue)
     for k, name in enumerate(names):
-        vehicle = catalogue[name]
+        vehicle, grid = catalogue[name], grids[name]
         path = out_dir / f"{name}.npz"
         start = time.monotonic()
         first = {}
 
-        def progress(done, total, point, _name=name, _k=k, _start=start, _first=first):
+        def progress(done, total, point, _name=name, _k=k, _start=start, _first=first,
+                     grid=grid):
             if on_progress is None:
                 return
             elapsed = time.monotonic() - _start
@@ -151,3 +146,18 @@ def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, sch
         if on_written is not None:
             on_written(w)
     return written
+
+
+def _grid(preset, grid, settings):
+    """The preset's axes and settings with the caller's replacements, checked."""
+    out = dict(preset, **{k: v for k, v in (grid or {}).items() if v is not None and len(v)})
+    for key in ("mean_speed", "vehicle_speed", "wind_angle"):
+        axis = np.asarray(out[key], dtype=float)
+        if axis.ndim != 1 or axis.size < 2 or not np.all(np.diff(axis) > 0):
+            raise ValueError(f"grid {key} must have >= 2 strictly increasing values, got "
+                             f"{axis.tolist()}")
+        out[key] = axis
+    out["conditions"] = tuple(out["conditions"])
+    if settings:
+        out["settings"] = dataclasses.replace(out["settings"], **settings)
+    return out

@@ -3,15 +3,17 @@
 ``build --model quasi-static [--vehicles DIR] [--classes ...] [--out DIR] [--samples N]
 [--seed S]`` writes ``<out>/<class>.npz`` for each class (atomically); the grid options exist so
 that a test can build a tiny surface.  ``build --model dynamic [--classes ...] [--preset ci|default]
-[--workers N | --scheduler ADDRESS] [--seed S] [--log-dir DIR | --no-log]`` builds road classes
-by simulation (``cw_ros.batch.generate``) on the preset's grid and settings, with a progress bar
-on stderr, resumable from ``<out>/<class>.npz.progress/`` (removed once the surface is written)
-and the same for any ``--workers`` or Dask cluster; each build's MCAP log goes to
-``<out>/build_logs/<class>`` (``crosswind surfaces explain``).  ``show FILE`` prints the axes (u0 in
-m/s, v0 in km/h, alpha_w in degrees), the metadata and a small table of P_G.  ``plot FILES --out
-DIR`` draws characteristic curves (``cw_ros.batch.curves``), ``critical FILES --probabilities
-...`` prints the critical-wind table (``cw_ros.batch.critical``) and ``fidelity`` writes the
-fidelity report (``cw_ros.batch.fidelity``).
+[--workers N | --scheduler ADDRESS] [--seed S] [--acceleration A] [--gust-model MODEL.json]
+[--turbulence] [--log-dir DIR | --no-log]`` builds road classes and the train (straight track
+and the R = 2000 m curve, wind from either side) by simulation (``cw_ros.batch.generate``) on
+the preset's grid and settings, with a progress bar on stderr, resumable from
+``<out>/<class>.npz.progress/`` (removed once the surface is written) and the same for any
+``--workers`` or Dask cluster; each build's MCAP log goes to ``<out>/build_logs/<class>``
+(``crosswind surfaces explain``).  ``show FILE`` prints the axes (u0 in m/s, v0 in km/h,
+alpha_w in degrees), the metadata and a small table of P_G.  ``plot FILES --out DIR`` draws
+characteristic curves (``cw_ros.batch.curves``), ``critical FILES --probabilities ...`` prints
+the critical-wind table (``cw_ros.batch.critical``) and ``fidelity`` writes the fidelity report
+(``cw_ros.batch.fidelity``).
 """
 
 import json
@@ -48,6 +50,12 @@ def register(subparsers):
     b.add_argument("--preset", choices=("ci", "default"), default="default",
                    help="dynamic model: grid and method settings (ci: a coarse grid with few "
                         "samples, for tests)")
+    b.add_argument("--acceleration", type=float, default=0.0,
+                   help="dynamic model, rail: the train's acceleration a_c in m/s^2 from the "
+                        "gust's onset (section 6.1.1: +1, or -1 for braking; default 0)")
+    b.add_argument("--turbulence", action="store_true",
+                   help="dynamic model: the constrained gust on NONAR turbulence (eq. 2.59) in "
+                        "place of the 1-cos gust")
     b.add_argument("--workers", type=int, default=1,
                    help="dynamic model: worker processes (the result does not depend on it)")
     b.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -269,6 +277,17 @@ def _run_dynamic(args, catalogue):
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    road = [n for n, v in catalogue.items() if v.kind == "road"]
+    if args.acceleration != 0.0 and road:
+        raise ValueError(f"--acceleration: rail only (section 6.1.1), got {', '.join(road)}")
+    gust_model = ""
+    if args.gust_model is not None:
+        from cw_ros.wind.site_calibration import load_site_model
+        # checked, then carried as its canonical JSON text (the build's key, the metadata)
+        gust_model = json.dumps(load_site_model(args.gust_model).to_json(), sort_keys=True,
+                                allow_nan=False)
+    settings = dict(acceleration=args.acceleration, gust_model=gust_model,
+                    turbulence=args.turbulence)
     bar = None if args.no_progress else ProgressBar()
 
     def written(w):
@@ -284,7 +303,8 @@ def _run_dynamic(args, catalogue):
              scheduler=args.scheduler, roughness_length=args.roughness_length or 0.05,
              probability_dtype=np.float64 if args.float64 else np.float32,
              log_dir=None if args.no_log else (args.log_dir or args.out / "build_logs"),
-             on_progress=None if bar is None else bar.update, on_written=written)
+             on_progress=None if bar is None else bar.update, on_written=written,
+             settings=settings)
     return 0
 
 

@@ -30,6 +30,25 @@ falls below ``SKIP_BELOW``, the smaller ``u0`` of the column are not simulated: 
 point's estimate and bound (P_G is monotone in ``u0``, so that is an upper value; marked
 ``monotone bound`` per point).  ``bench/bench_surface_build.py`` measures the saving.
 
+Cheaper points (measured in ``bench/bench_surface_build.py``):
+
+- **Screen where P_G = 1.**  Where the upper neighbour's estimate is 1 (or at a column's first
+  point), the first batch's lines are first evaluated on line sampling's check grid only
+  (``_screen``); if every line fails on all of it, line sampling would return 1, and so does
+  the screen at ``lines x check_points`` short calls (records stop at the first failure)
+  instead of the root searches.  Marked ``line_sampling (grid fails)`` per point.
+- **Relaxed cov far below the warning levels.**  Below ``Settings.relaxed_below`` (1e-4, 50 x
+  below the advisory level) the target cov is ``Settings.relaxed_cov``; the estimate's cov
+  (and so its upper bound) is stored per point and the worst one in the metadata.
+- **Short records** (``GustLimitState(fast=True)``): each sample ends ``SETTLE`` s after its
+  own gust and at its first failure.
+
+Options of the limit state (``Settings``): rail (``RailGustLimitState``: straight track and the
+R = 2000 m curve with 100 mm cant, wind from the inner or outer side, as conditions), the
+train's acceleration or braking (``acceleration``, section 6.1.1), a site-calibrated gust
+amplitude (``gust_model``, section 7.2) and the constrained gust on NONAR turbulence
+(``turbulence``).
+
 Common random numbers along ``u0``: every point of a column draws from the column's seed, so the
 same lines are used at every ``u0`` and each line starts its secant search at its own root of
 the upper neighbour (the root moves little between neighbouring ``u0``).
@@ -46,8 +65,6 @@ import dataclasses
 import datetime
 import json
 import math
-import os
-import tempfile
 import warnings
 import zlib
 from pathlib import Path
@@ -55,11 +72,12 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from cw_ros.files import write_atomic
 from cw_ros.reliability.form import form
 from cw_ros.reliability.line_sampling import line_sampling
 from cw_ros.reliability.result import generalised_beta
 from cw_ros.reliability.subset_simulation import subset_simulation
-from cw_ros.surfaces.limit_state import GustLimitState
+from cw_ros.surfaces.limit_state import RAIL_TRACKS, GustLimitState, RailGustLimitState
 from cw_ros.surfaces.recording import SampleRecorder
 from cw_ros.surfaces.scheduling import run_columns
 from cw_ros.vehicles.road_vehicle import FRICTION
@@ -72,6 +90,8 @@ PROBABILITY_FLOOR = 1e-12
 # point (g / slope beyond the first); an estimate, about the combined g's fall per unit of c
 # near the crossings of the car and the truck (0.45 over c = 0..2.5 for the car at 24 m/s)
 WARM_SLOPE = 0.2
+EARLY_HANDOVER = 2.0      # projected cov / target above which line sampling stops early
+LINE_C_MAX = 8.0          # line_sampling's default search range |c| <= c_max
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,6 +111,19 @@ class Settings:
     subset_samples: int = 200    # per level
     confidence: float = 0.95     # one-sided upper bound
     share: bool = True           # direction and bracket from the upper neighbour
+    # below this P_G the target cov is ``relaxed_cov``: 1e-4 is 50 x below the lowest warning
+    # level (advisory 5e-3, section 7.4.2, cw_ros.warning.policies); there an estimate only has
+    # to show how far below the levels it is, and its upper bound carries its cov (estimate)
+    relaxed_below: float = 1e-4
+    relaxed_cov: float = 1.0
+    screen: bool = True          # first batch's lines at their near end first (module notes)
+    acceleration: float = 0.0    # a_c in m/s^2, rail only (section 6.1.1; RailGustLimitState)
+    # a site gust model (section 7.2, `crosswind site calibrate`), its JSON text, for the gust
+    # amplitude instead of eq. 2.74 (empty: eq. 2.74); the text keeps a build's key exact
+    gust_model: str = ""
+    # the constrained gust on NONAR turbulence (eq. 2.50-2.55, 2.59) instead of the 1-cos gust,
+    # the turbulence as one standard normal per wind sample (limit_state module notes)
+    turbulence: bool = False
 
     def check(self):
         """Validate; returns self."""
@@ -102,8 +135,13 @@ class Settings:
                              f"{self.max_lines}")
         if not 0.0 < self.target_cov < 1.0:
             raise ValueError(f"target_cov must be in (0, 1), got {self.target_cov!r}")
+        if not (0.0 <= self.relaxed_below < 1.0 and self.relaxed_cov >= self.target_cov):
+            raise ValueError(f"relaxed_below must be in [0, 1) and relaxed_cov >= target_cov, "
+                             f"got {self.relaxed_below!r}, {self.relaxed_cov!r}")
         if not 0.5 < self.confidence < 1.0:
             raise ValueError(f"confidence must be in (0.5, 1), got {self.confidence!r}")
+        if not (math.isfinite(self.acceleration) and abs(self.acceleration) <= 5.0):
+            raise ValueError(f"acceleration must be in [-5, 5] m/s^2, got {self.acceleration!r}")
         if self.subset_samples % 10 or self.subset_samples < 20:
             raise ValueError(f"subset_samples must be a multiple of 10 and >= 20, got "
                              f"{self.subset_samples}")
@@ -122,6 +160,54 @@ PRESETS = {
                     wind_angle=np.deg2rad(np.arange(-90.0, 90.0 + 1e-9, 15.0)),
                     conditions=("dry", "wet"), settings=Settings()),
 }
+
+
+# Rail: the quasi-static train grid (0-300 km/h) and the three track cases (RAIL_TRACKS)
+RAIL_PRESETS = {
+    "ci": dict(mean_speed=np.array([22.0, 34.0]), vehicle_speed=np.array([120.0, 200.0]) / 3.6,
+               wind_angle=np.deg2rad([0.0, 30.0]), conditions=tuple(RAIL_TRACKS),
+               settings=PRESETS["ci"]["settings"]),
+    "default": dict(mean_speed=np.arange(2.0, 50.0 + 1e-9, 2.0),
+                    vehicle_speed=np.arange(0.0, 300.0 + 1e-9, 10.0) / 3.6,
+                    wind_angle=np.deg2rad(np.arange(-90.0, 90.0 + 1e-9, 15.0)),
+                    conditions=tuple(RAIL_TRACKS), settings=Settings()),
+}
+
+
+def preset_for(vehicle, name):
+    """The grid and settings of preset ``name`` for a catalogue vehicle (road or rail)."""
+    presets = RAIL_PRESETS if vehicle.kind == "rail" else PRESETS
+    if name not in presets:
+        raise ValueError(f"unknown preset {name!r}; known: {', '.join(presets)}")
+    return presets[name]
+
+
+def make_limit_state(kind, model, u0, v0, alpha, condition, roughness_length, settings,
+                     amplitude=None):
+    """The limit state of one grid point: road (``GustLimitState``) or rail."""
+    if kind == "rail":
+        return RailGustLimitState(model, u0, v0, alpha, condition, roughness_length,
+                                  acceleration=settings.acceleration, amplitude=amplitude,
+                                  turbulence=settings.turbulence)
+    return GustLimitState(model, u0, v0, alpha, FRICTION[condition], roughness_length,
+                          amplitude=amplitude, turbulence=settings.turbulence)
+
+
+def site_amplitudes(settings, vehicle_class, mean_speed, roughness_length):
+    """Per-u0 amplitude distributions of ``settings.gust_model`` and their record.
+
+    ``(None, eq. 2.74 record)`` without one.  The site model's speeds are converted from the
+    class's reference height to the site's (``cw_ros.surfaces.build``, as the quasi-static
+    build does).
+    """
+    from cw_ros.aero.coefficients import coefficients_for
+    from cw_ros.surfaces.build import _site_amplitudes
+    from cw_ros.wind.site_calibration import parse_site_model
+    if not settings.gust_model:
+        return [None] * len(mean_speed), {"kind": "half-normal", "equations": "2.74-2.76"}
+    model = parse_site_model(json.loads(settings.gust_model))
+    z = coefficients_for(vehicle_class).reference_height
+    return _site_amplitudes(model, mean_speed, z, roughness_length)
 
 
 def point_seed(seed, vehicle_class, index):
@@ -164,6 +250,41 @@ def presample_direction(limit_state, rng, n):
     return mean / norm, "presample"
 
 
+def _screen(ls, rng, settings, direction):
+    """The first batch's lines on line sampling's check grid; a record if all fail there.
+
+    Line sampling's first action is to draw its ``settings.lines`` lines from ``rng``; a copy
+    of ``rng`` draws the same lines here.  Each is evaluated at its near end ``c = -c_max``
+    (for the amplitude axis: the gust amplitude at zero, the mean wind alone) and, if every
+    one fails there, on the rest of the ``check_points`` grid of ``[-c_max, c_max]`` that
+    line sampling checks for second crossings.  If every line fails on its whole grid, line
+    sampling would find no crossing and no safe point: each line's probability is
+    ``1 - Phi(-c_max) = 1`` and so is the estimate, returned here without the root searches
+    (with ``fast`` records failing samples stop early, so these calls are short).  Otherwise
+    None, and ``rng`` is untouched.
+    """
+    import copy
+
+    from cw_ros.reliability.variables import limit_state_in_standard_space
+    probe = copy.deepcopy(rng)
+    a = np.asarray(direction, dtype=float)
+    a = a / np.linalg.norm(a)
+    u = probe.standard_normal((settings.lines, ls.variables.dim))
+    u_perp = u - np.outer(u @ a, a)
+    G = limit_state_in_standard_space(ls, ls.variables)
+    if not np.all(G(u_perp - LINE_C_MAX * a) <= 0.0):
+        return None
+    grid = np.linspace(-LINE_C_MAX, LINE_C_MAX, max(int(settings.check_points), 2))[1:]
+    points = (u_perp[:, None, :] + grid[None, :, None] * a).reshape(-1, a.size)
+    if not np.all(G(points) <= 0.0):
+        return None
+    rng.bit_generator.state = probe.bit_generator.state   # as line sampling would leave it
+    return {"pf": 1.0, "cov": 0.0, "upper": 1.0, "method": "line_sampling (grid fails)",
+            "lines": settings.lines, "multiple_crossings": 0,
+            "beta": float(generalised_beta(1.0 - 1e-16)), "slope": 0.0,
+            "roots": [[None] * settings.lines]}
+
+
 def estimate_point(limit_state, rng, settings, neighbour=None):
     """P_G of one grid point (module notes, steps 1-3).
 
@@ -204,10 +325,19 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
                 direction, source = np.eye(variables.dim)[0], "amplitude axis"
     else:
         direction, source = presample_direction(ls, rng, settings.presample)
-    p_lines, multi, n_lines = [], 0, 0
+    # the screen can only succeed where the upper neighbour (larger u0) was at 1 (monotone)
+    if settings.screen and (neighbour is None or neighbour["pf"] >= 1.0):
+        screened = _screen(ls, rng, settings, direction)
+        if screened is not None:
+            return dict(screened, n_calls=int(ls.n_calls - calls0),
+                        direction=[float(v) for v in direction], direction_source=source)
     p_lines, multi, n_lines, roots = [], 0, 0, []
     pf, cov = 0.0, float("inf")
     previous = (neighbour or {}).get("roots") if settings.share else None
+
+    def target(pf):
+        return settings.relaxed_cov if pf < settings.relaxed_below else settings.target_cov
+
     while n_lines < settings.max_lines:
         batch = len(p_lines)
         if previous is not None and batch < len(previous):
@@ -225,11 +355,18 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
         p = np.concatenate(p_lines)
         pf = float(p.mean())
         cov = float(p.std(ddof=1) / math.sqrt(p.size) / pf) if pf > 0.0 else float("inf")
-        if cov <= settings.target_cov or pf < PROBABILITY_FLOOR:
+        if cov <= target(pf) or pf < PROBABILITY_FLOOR:
+            break
+        # cov falls as 1/sqrt(lines): hand over at once where even max_lines would leave it
+        # above EARLY_HANDOVER x the target (the methods are unbiased either way; this only
+        # saves the lines that would be discarded)
+        if cov * math.sqrt(n_lines / settings.max_lines) > EARLY_HANDOVER * target(pf):
+            break
+        if multi > HANDOVER_FRACTION * n_lines:
             break
     method = "line_sampling"
     if (multi > HANDOVER_FRACTION * n_lines
-            or (cov > settings.target_cov and pf >= PROBABILITY_FLOOR)):
+            or (cov > target(pf) and pf >= PROBABILITY_FLOOR)):
         s = subset_simulation(ls, variables, settings.subset_samples, rng)
         pf, cov, method = float(s.pf), float(s.cov), "subset_simulation"
     beta = generalised_beta(min(max(pf, PROBABILITY_FLOOR), 1.0 - 1e-16))
@@ -243,20 +380,8 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
 
 
 def _atomic_json(path, obj):
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=".progress-", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, allow_nan=False, sort_keys=True)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    write_atomic(path, lambda fh: json.dump(obj, fh, allow_nan=False, sort_keys=True),
+                 binary=False)
 
 
 def _column(job, on_point=None):
@@ -270,6 +395,7 @@ def _column(job, on_point=None):
         import numba
         numba.set_num_threads(threads)
     from cw_ros.vehicles.catalogue import load_vehicle
+    from cw_ros.vehicles.rail_vehicle import RailVehicle
     from cw_ros.vehicles.ranking import load_model
     settings = Settings(**settings)
     progress_path = Path(progress_path)
@@ -284,8 +410,10 @@ def _column(job, on_point=None):
             raise ValueError(f"{progress_path}: written by a build with other settings; "
                              "delete the progress folder or use the same options")
         done = {int(k): v for k, v in record["points"].items()}
-    model = load_model(load_vehicle(vehicle_path))
+    vehicle = load_vehicle(vehicle_path)
+    model = RailVehicle.from_vehicle(vehicle) if vehicle.kind == "rail" else load_model(vehicle)
     iv, ia, ic = index
+    amplitudes, _ = site_amplitudes(settings, vehicle_class, mean_speed, roughness_length)
     neighbour = None
     new_points = 0
     for iu in range(len(mean_speed) - 1, -1, -1):
@@ -298,8 +426,8 @@ def _column(job, on_point=None):
             rec = dict(neighbour, method="monotone bound", n_calls=0, lines=0,
                        multiple_crossings=0, samples=None)
         else:
-            ls = GustLimitState(model, mean_speed[iu], v0, alpha, FRICTION[condition],
-                                roughness_length)
+            ls = make_limit_state(vehicle.kind, model, mean_speed[iu], v0, alpha, condition,
+                                  roughness_length, settings, amplitudes[iu])
             # the column's seed: the same lines at every u0 (common random numbers, so the
             # roots of the upper neighbour are brackets here)
             rng = np.random.default_rng(point_seed(seed, vehicle_class, (iv, ia, ic)))
@@ -326,7 +454,7 @@ def job_key(job):
 
 
 def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_angle,
-                          conditions=("dry", "wet"), settings=None, seed=20150101,
+                          conditions=None, settings=None, seed=20150101,
                           roughness_length=0.05, workers=1, max_points=None, preset=None,
                           scheduler=None, on_progress=None):
     """Build the P_G surface of one road class by simulation (module notes).
@@ -339,8 +467,9 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
         The surface file to be written; the progress folder is ``<out_path>.progress``.
     mean_speed, vehicle_speed, wind_angle : array_like
         Grid axes (m/s at the class's reference height, m/s, rad), each >= 2 values.
-    conditions : sequence of str
-        Road conditions (``road_vehicle.FRICTION``).
+    conditions : sequence of str, optional
+        Road conditions (``road_vehicle.FRICTION``; default dry, wet) or, for rail, track
+        cases (``limit_state.RAIL_TRACKS``; default all three).
     settings : Settings
     seed : int
     roughness_length : float
@@ -362,13 +491,20 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
     """
     from cw_ros.surfaces.surface import Surface, enforce_monotone
 
-    if vehicle.kind != "road":
-        raise ValueError(f"{vehicle.vehicle_class}: the dynamic builder covers road classes "
-                         "only (rail: a later session)")
+    rail = vehicle.kind == "rail"
+    known = RAIL_TRACKS if rail else FRICTION
+    if conditions is None:
+        conditions = tuple(RAIL_TRACKS) if rail else ("dry", "wet")
     settings = (settings or Settings()).check()
-    unknown = [c for c in conditions if c not in FRICTION]
+    _, gust_meta = site_amplitudes(settings, vehicle.vehicle_class, mean_speed,
+                                   roughness_length)
+    unknown = [c for c in conditions if c not in known]
     if unknown:
-        raise ValueError(f"unknown road condition {unknown[0]!r}; known: {', '.join(FRICTION)}")
+        raise ValueError(f"unknown {'track case' if rail else 'road condition'} {unknown[0]!r}"
+                         f" for {vehicle.vehicle_class}; known: {', '.join(known)}")
+    if settings.acceleration != 0.0 and not rail:
+        raise ValueError(f"acceleration: only the rail limit state has a varying speed, got "
+                         f"{settings.acceleration!r} m/s^2 for {vehicle.vehicle_class}")
     u0 = np.asarray(mean_speed, dtype=float)
     v0 = np.asarray(vehicle_speed, dtype=float)
     alpha = np.asarray(wind_angle, dtype=float)
@@ -412,12 +548,18 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
     metadata = {
         "model": "dynamic",
         "model_version": MODEL_VERSION,
-        "method": "per grid point: short FORM for the direction, line sampling with a "
-                  "second-crossing check, subset simulation on hand-over (cw_ros.surfaces."
+        "method": "per grid point: line sampling along the direction of Settings.direction "
+                  "with a second-crossing check, subset simulation on hand-over, a screen on "
+                  "the check grid where every line fails (P_G = 1), points below "
+                  f"{SKIP_BELOW:g} bounding the smaller u0 by monotonicity ('monotone "
+                  "bound'), cov target relaxed below Settings.relaxed_below (cw_ros.surfaces."
                   "dynamic); limit state cw_ros.surfaces.limit_state (1-cos gust, eq. 2.57, "
                   "amplitude eq. 2.74-2.76, duration eq. 2.77-2.79, coefficient factors, "
-                  "eq. 5.6)",
+                  + ("rail_vehicle, eq. 5.5; track cases RAIL_TRACKS, speed v0 + a_c (t - "
+                     "t_gust), section 6.1.1)" if rail else
+                     "eq. 5.6; records end 3 s after each sample's gust or at its failure)"),
         "methods_used": methods,
+        "gust_model": gust_meta,
         "vehicle_class": vehicle.vehicle_class,
         "preset": preset,
         "samples": {"limit_state_calls": int(calls), "settings": sdict},
@@ -434,14 +576,17 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
         "roughness_length": float(roughness_length),
         "above_range_probability": 1.0,
         "probability_floor": PROBABILITY_FLOOR,
-        "vehicle_speed_floor": 1.0,
+        "vehicle_speed_floor": 0.0 if rail else 1.0,
         "units": {"mean_speed": "m/s", "vehicle_speed": "m/s", "wind_angle": "rad",
                   "reference_height": "m", "roughness_length": "m"},
         "out_of_grid": "u0 above: above_range_probability; u0 below: value at the smallest u0;"
                        " v0 or alpha_w outside: maximum over that axis",
         "parameters": {"vehicle": vehicle.as_dict(),
                        "coefficients": _coefficients(vehicle).as_dict(),
-                       "friction": {c: FRICTION[c] for c in conditions}},
+                       **({"tracks": {c: dict(zip(("curvature", "cant", "wind_side"),
+                                                  RAIL_TRACKS[c])) for c in conditions},
+                           "acceleration": settings.acceleration} if rail else
+                          {"friction": {c: FRICTION[c] for c in conditions}})},
         "monotone_enforced": {"applied": bool(report["cells"] or report["upper_cells"]),
                               **report},
     }
