@@ -236,47 +236,22 @@ class DecisionEngine:
         for a, s in valid:
             found.append((self._assess(c, a, s, angles[a.id][0]), a, s))
         usable = [f for f in found if not f[0].fail_safe]
-        if usable:
-            raw, a, s = max(usable, key=lambda f: (f[0].level, _finite_or(f[0].severity)))
-            fail_safe = False
-            level = self._hold(state, raw.level, now)
-            if raw.level == RESTRICTED:
-                state.speed_limit = raw.speed_limit
-            reason = f"{a.id}: {raw.reason}"
-            if level > raw.level and state.below_since is not None:
-                left = self.site.hold_time - (now - state.below_since)
-                reason += (f"; held at {LEVEL_NAMES[level]} for {left:.0f} s more "
-                           f"(raw {LEVEL_NAMES[raw.level]})")
-            recovering = self._recovering(state, valid, now)
-            if recovering is not None:
-                fail_safe = True
-                if state.raised > level:
-                    level = state.raised
-                    reason = (f"FAIL-SAFE recovering: held at {LEVEL_NAMES[level]} until the "
-                              f"statistics are full and valid for "
-                              f"{self.site.fail_safe_recovery:.0f} s ({recovering:.0f} s "
-                              f"more); {reason}")
-            candidate = ((level, float(s.mean_speed)), s, angles[a.id][1])
-            # the wind at which the class reaches the level above the one it shows
-            critical = raw.reach[level + 1] if level < CLOSED else math.nan
-            numbers = (raw.failure_probability, raw.failure_probability_upper,
-                       raw.failure_rate, critical)
-        else:
-            why = found[0][0].reason if found else "no valid anemometer"
-            fail_safe = True
-            level = self._fail_safe(state)
-            reason = f"FAIL-SAFE ({why}): held at {LEVEL_NAMES[level]}"
-            numbers = (math.nan,) * 4
-            candidate = None
-        if level < RESTRICTED:
-            state.speed_limit = math.nan
-        speed_limit = state.speed_limit if level == RESTRICTED else math.nan
-        if notes:
-            reason += "; " + "; ".join(notes)
-        state.fail_safe = fail_safe
-        p, pu, rate, critical = numbers
-        return VehicleDecision(c.name, level, p, pu, rate, speed_limit, critical, reason,
-                               fail_safe), candidate
+        if not usable:
+            level, reason = self._held_fail_safe(
+                state, found[0][0].reason if found else "no valid anemometer")
+            return self._vehicle(c, state, level, True, reason, notes, (math.nan,) * 4), None
+        raw, a, s = max(usable, key=lambda f: (f[0].level, _finite_or(f[0].severity)))
+        level = self._hold(state, raw.level, now)
+        if raw.level == RESTRICTED:
+            state.speed_limit = raw.speed_limit
+        reason = f"{a.id}: {raw.reason}" + self._hold_note(state, level, raw.level, now)
+        fail_safe, level, reason = self._with_recovery(state, valid, now, level, reason)
+        candidate = ((level, float(s.mean_speed)), s, angles[a.id][1])
+        # the wind at which the class reaches the level above the one it shows
+        critical = raw.reach[level + 1] if level < CLOSED else math.nan
+        numbers = (raw.failure_probability, raw.failure_probability_upper,
+                   raw.failure_rate, critical)
+        return self._vehicle(c, state, level, fail_safe, reason, notes, numbers), candidate
 
     def _decide_class_sections(self, c, valid, notes, now):
         """As :meth:`_decide_class` on a site with sections (:mod:`cw_ros.warning.sections`).
@@ -287,41 +262,58 @@ class DecisionEngine:
         state = self._states[c.name]
         r = self._sections.evaluate(c, self.surfaces.get(c.name), self.road_condition,
                                     {a.id: s for a, s in valid})
-        if not r.fail_safe:
-            fail_safe = False
-            reason = r.reason
-            if r.degraded and state.level is not None and r.level < state.level:
-                level, state.below_since = state.level, None
-                reason += (f"; held at {LEVEL_NAMES[level]} while a section is DEGRADED "
-                           f"(raw {LEVEL_NAMES[r.level]})")
-            else:
-                level = self._hold(state, r.level, now)
-                if level > r.level and state.below_since is not None:
-                    left = self.site.hold_time - (now - state.below_since)
-                    reason += (f"; held at {LEVEL_NAMES[level]} for {left:.0f} s more "
-                               f"(raw {LEVEL_NAMES[r.level]})")
-            if r.level == RESTRICTED:
-                state.speed_limit = r.speed_limit
-            recovering = self._recovering(state, valid, now)
-            if recovering is not None:
-                fail_safe = True
-                if state.raised > level:
-                    level = state.raised
-                    reason = (f"FAIL-SAFE recovering: held at {LEVEL_NAMES[level]} until the "
-                              f"statistics are full and valid for "
-                              f"{self.site.fail_safe_recovery:.0f} s ({recovering:.0f} s "
-                              f"more); {reason}")
-            candidate = ((level, float(r.snapshot.mean_speed)), r.snapshot, r.wind_angle)
-            critical = r.reach[level + 1] if level < CLOSED and r.reach is not None \
-                else math.nan
-            numbers = (r.failure_probability, r.failure_probability_upper, r.failure_rate,
-                       critical)
+        if r.fail_safe:
+            level, reason = self._held_fail_safe(state, r.reason)
+            return self._vehicle(c, state, level, True, reason, notes, (math.nan,) * 4,
+                                 r.degraded), None
+        reason = r.reason
+        if r.degraded and state.level is not None and r.level < state.level:
+            level, state.below_since = state.level, None
+            reason += (f"; held at {LEVEL_NAMES[level]} while a section is DEGRADED "
+                       f"(raw {LEVEL_NAMES[r.level]})")
         else:
-            fail_safe = True
-            level = self._fail_safe(state)
-            reason = f"FAIL-SAFE ({r.reason}): held at {LEVEL_NAMES[level]}"
-            numbers = (math.nan,) * 4
-            candidate = None
+            level = self._hold(state, r.level, now)
+            reason += self._hold_note(state, level, r.level, now)
+        if r.level == RESTRICTED:
+            state.speed_limit = r.speed_limit
+        fail_safe, level, reason = self._with_recovery(state, valid, now, level, reason)
+        candidate = ((level, float(r.snapshot.mean_speed)), r.snapshot, r.wind_angle)
+        critical = r.reach[level + 1] if level < CLOSED and r.reach is not None \
+            else math.nan
+        numbers = (r.failure_probability, r.failure_probability_upper, r.failure_rate,
+                   critical)
+        return self._vehicle(c, state, level, fail_safe, reason, notes, numbers,
+                             r.degraded), candidate
+
+    # the parts both share ----------------------------------------------------------------
+    def _hold_note(self, state, level, raw, now):
+        """The reason's note while the hold time keeps ``level`` above the ``raw`` level."""
+        if level > raw and state.below_since is not None:
+            left = self.site.hold_time - (now - state.below_since)
+            return (f"; held at {LEVEL_NAMES[level]} for {left:.0f} s more "
+                    f"(raw {LEVEL_NAMES[raw]})")
+        return ""
+
+    def _with_recovery(self, state, valid, now, level, reason):
+        """``(fail_safe, level, reason)`` with a fail-safe raise that is still recovering."""
+        recovering = self._recovering(state, valid, now)
+        if recovering is None:
+            return False, level, reason
+        if state.raised > level:
+            level = state.raised
+            reason = (f"FAIL-SAFE recovering: held at {LEVEL_NAMES[level]} until the "
+                      f"statistics are full and valid for "
+                      f"{self.site.fail_safe_recovery:.0f} s ({recovering:.0f} s "
+                      f"more); {reason}")
+        return True, level, reason
+
+    def _held_fail_safe(self, state, why):
+        """The fail-safe level (held or raised, never lowered) and its reason."""
+        level = self._fail_safe(state)
+        return level, f"FAIL-SAFE ({why}): held at {LEVEL_NAMES[level]}"
+
+    def _vehicle(self, c, state, level, fail_safe, reason, notes, numbers, degraded=()):
+        """The :class:`VehicleDecision` of class ``c``; keeps its speed limit and state."""
         if level < RESTRICTED:
             state.speed_limit = math.nan
         speed_limit = state.speed_limit if level == RESTRICTED else math.nan
@@ -330,7 +322,7 @@ class DecisionEngine:
         state.fail_safe = fail_safe
         p, pu, rate, critical = numbers
         return VehicleDecision(c.name, level, p, pu, rate, speed_limit, critical, reason,
-                               fail_safe, r.degraded), candidate
+                               fail_safe, degraded)
 
     def _assess(self, c, a, s, angles):
         """The policy's assessment of class ``c`` at anemometer ``a``, cached per snapshot."""
