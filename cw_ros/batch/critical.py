@@ -26,11 +26,11 @@ import csv
 import io
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 
 import numpy as np
 
+from cw_ros.files import write_atomic
 from cw_ros.messages import LEVEL_NAMES
 from cw_ros.warning.policies import PEAK_FACTOR, SCHEMES
 from cw_ros.wind.profile import turbulence_intensity
@@ -274,23 +274,6 @@ def format_csv(rows, levels):
 
 
 def write_text_atomic(path, text):
-    """Write ``text`` to ``path`` atomically (temporary file in the same folder, rename)."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    """Write ``text`` to ``path`` atomically (creating its folder)."""
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    write_atomic(path, lambda fh: fh.write(text), binary=False)

@@ -14,11 +14,11 @@ interpolant.  Values at the probability floor (1e-12) are left out (not drawn).
 
 import math
 import os
-import tempfile
 
 import numpy as np
 
 from cw_ros.batch.critical import scheme_actions
+from cw_ros.files import write_atomic
 from cw_ros.surfaces.surface import PROBABILITY_FLOOR
 from cw_ros.warning.policies import POLICY_NAMES, SCHEMES
 
@@ -113,25 +113,8 @@ def speed_figure(surface, condition, speeds, alpha_w=0.0, policy="risk"):
 
 def save_figure(fig, path, dpi=110):
     """Write ``fig`` as PNG to ``path`` atomically; returns the path."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".plot-", suffix=".png.tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=dpi, bbox_inches="tight")
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    write_atomic(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi, bbox_inches="tight"))
     return path
 
 
