@@ -107,9 +107,17 @@ def test_rail_form_agrees_with_conditional_monte_carlo_of_the_same_model(report)
 
 def test_not_computed_items_say_why(report):
     rep, _ = report
+    table = rep.items[KEYS.index("table61")]
+    text = "\n".join(table.lines)
+    assert "With turbulence: **not computed** in this report" in text and "turbulence=True" in text
+
+
+def test_rail_acceleration_is_computed_for_the_three_cases(report):
+    rep, _ = report
     accel = rep.items[KEYS.index("rail_accel")]
-    assert not accel.numbers
-    assert "Not computed" in accel.lines[0] and "constant speed" in accel.lines[0]
+    for case in ("accelerating", "constant", "braking"):
+        assert 0.0 <= accel.numbers[f"{case} 24"] <= 1.0
+    assert accel.numbers["ordered count"] in (0, 1)
 
 
 @pytest.mark.skipif(not DISSERTATION.exists(), reason="dissertation text not in this checkout")

@@ -757,23 +757,50 @@ def item_rail_form_ls(catalogue, cfg, figures, progress):
     it.summary = ("FORM = LS (figures)", f"max |ln(FORM/MC)| {fmt(worst)}", "not computed")
     it.why = ("The project's rail limit state here is quasi-static and rigid, smooth in its "
               "four inputs, so FORM is expected to agree; it is constant speed (the "
-              "dissertation's figure 6.2 is with acceleration, item rail_accel).  The dynamic "
-              "rail limit state with gust duration is not on this branch.")
+              "dissertation's figure 6.2 is with acceleration, item rail_accel).  FORM against "
+              "line sampling on the dynamic rail limit state (RailGustLimitState, with the "
+              "gust duration) is not computed in this report.")
     return it
 
 
-def item_rail_accel():
-    """Rail: acceleration vs constant vs deceleration (figure 6.3): not computed."""
+def item_rail_accel(catalogue, cfg, progress=None):
+    """Rail: acceleration vs constant vs deceleration (figure 6.3), dynamic limit state."""
+    from cw_ros.surfaces.dynamic import RailGustLimitState, estimate_point
+    from cw_ros.vehicles.rail_vehicle import RailVehicle
     it = Item("rail_accel", "Rail: acceleration, constant speed, deceleration",
               "figure 6.3; text lines 2333 and 2343",
               "a_c = +-1 m/s^2 from 160 km/h: acceleration gives the highest P_G (higher "
               "relative wind), deceleration the lowest; values only in the figure.")
-    it.lines.append("**Not computed.**  The project's limit states on this branch are at "
-                    "constant speed (cw_ros.surfaces.limit_state, the rail quasi-static model); "
-                    "the acceleration and deceleration options of section 6.1.1 are being added "
-                    "on another branch (dyn) and are not here, so no number is given.")
-    it.summary = ("AC > const > DE", "not computed", "not computed")
-    it.why = "Missing model option, not a disagreement."
+    coach = RailVehicle.from_vehicle(catalogue["train"])
+    u0s = (24.0,) if cfg.quick else (20.0, 24.0, 28.0)
+    rows, ordered = [], 0
+    for k, u0 in enumerate(u0s):
+        ps = {}
+        for a in (1.0, 0.0, -1.0):
+            ls = RailGustLimitState(coach, u0, V160, 0.0, "straight", acceleration=a)
+            # the same lines for the three (common random numbers): the order is the model's
+            rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 64, k]))
+            rec = estimate_point(ls, rng, cfg.dyn_settings)
+            ps[a] = rec["pf"]
+            if progress is not None:
+                progress(f"  rail u0 {u0:g}, a {a:+g}: P_G {rec['pf']:.3g}")
+        order = ps[1.0] > ps[0.0] > ps[-1.0]
+        ordered += int(order)
+        rows.append([fmt(u0), it.num(f"accelerating {u0:g}", ps[1.0]),
+                     it.num(f"constant {u0:g}", ps[0.0]), it.num(f"braking {u0:g}", ps[-1.0]),
+                     "AC > const > DE" if order else "other"])
+    it.lines.append("Dynamic rail limit state (cw_ros.surfaces.limit_state.RailGustLimitState: "
+                    "the multibody coach, eq. 5.5, straight track, 160 km/h at the gust's "
+                    "onset, then +-1 m/s^2), estimate_point with the same lines for the three "
+                    "cases:")
+    it.lines.append("")
+    it.lines += _md_table(["u0 (m/s)", "P_G accelerating", "P_G constant", "P_G braking",
+                           "order"], rows)
+    it.summary = ("AC > const > DE", "not computed (no speed change in the quasi-static model)",
+                  f"AC > const > DE at {it.num('ordered count', ordered)} of {len(rows)} u0")
+    it.why = ("The direction follows from the relative wind of the faster (or slower) train; "
+              "the speed changes from the gust's onset on, an assumption (the text gives no "
+              "time origin).")
     return it
 
 
@@ -864,9 +891,11 @@ def item_table61(catalogue, cfg, progress):
                  "rises more slowly with u0 than any single-critical-wind model with this "
                  "sigma_u' can: the dissertation's scatter (gust amplitude, its coefficient "
                  "distributions) must be wider than the project's."]
-    it.lines += ["", "With turbulence: **not computed**: the project's limit states use a "
-                 "deterministic 1-cos gust on the mean wind; the constrained stochastic gust "
-                 "on NONAR turbulence (eq. 2.59-2.64) is not yet in any limit state.  With "
+    it.lines += ["", "With turbulence: **not computed** in this report: the constrained stochastic "
+                 "gust on NONAR turbulence (eq. 2.59-2.64) is an option of the dynamic limit "
+                 "states (turbulence=True, crosswind surfaces build --turbulence), simulated "
+                 "in full with one variable per wind sample, and its cost was not budgeted "
+                 "here.  With "
                  "track irregularity: bench/compare_rail_table61.py estimates it on six track "
                  "samples (too slow for this report)."]
     it.summary = ("P_f 2.55e-3 at 16 m/s", f"{rows[2][2]} (rigid), {rows[2][3]} (flexible) "
@@ -917,8 +946,9 @@ def item_morris(catalogue, cfg, progress):
     it.why = ("The rail limit state the project can screen is quasi-static (no gust duration), "
               "so T cannot appear there; the dynamic road limit state carries T.  Where a "
               "wheel has lifted the dynamic g is flat but for a small term in A (SEVERITY, "
-              "cw_ros.surfaces.limit_state), so effects there fall on A alone.  The rail "
-              "dynamic limit state with A and T is not on this branch.  u_C_Mx is the rolling "
+              "cw_ros.surfaces.limit_state), so effects there fall on A alone.  The dynamic rail "
+              "limit state (RailGustLimitState, with A and T) is not screened in this report.  "
+              "u_C_Mx is the rolling "
               "moment's own scatter after its correlation with the side force "
               "(side_roll_correlation, an estimate).")
     return it
@@ -980,7 +1010,7 @@ def build_report(quick=False, figures="docs/figures/fidelity", surfaces_dir=None
              ("truck angle", lambda: item_truck_angle(catalogue, cfg, figures, progress)),
              ("mass and height", lambda: item_mass_height(catalogue, cfg, progress)),
              ("rail FORM/LS", lambda: item_rail_form_ls(catalogue, cfg, figures, progress)),
-             ("rail acceleration", item_rail_accel),
+             ("rail acceleration", lambda: item_rail_accel(catalogue, cfg, progress)),
              ("rail sides", lambda: item_rail_sides(catalogue, cfg)),
              ("table 6.1", lambda: item_table61(catalogue, cfg, progress)),
              ("Morris", lambda: item_morris(catalogue, cfg, progress))]
