@@ -135,8 +135,12 @@ def test_page_follows_the_storm_live_and_says_when_the_data_stop(tmp_path):
                                                 logs["chromium"])
             wait_for(lambda: devtools.evaluate("document.getElementById('status') !== null"), 60,
                      "the page to load")
+            # lockstep: the clock never leads the chain's statistics, so a loaded machine (the
+            # suite runs on two workers) cannot make the anemometers falsely STALE; the fresh-
+            # clone CI once saw the van held fail-safe for the whole replay without it
             replay = run("replay", logs["replay"], ROOT / "data" / "demo_storm", "--rate", "50",
-                         "--duration", "1300", "--wait-for-subscribers", "30")
+                         "--duration", "1300", "--wait-for-subscribers", "30",
+                         "--lockstep", "/wind_statistics", "--lockstep-timeout", "300")
             procs.append(replay)
 
             seen = []       # distinct van levels in the DOM, in order
