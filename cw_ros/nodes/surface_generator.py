@@ -34,6 +34,7 @@ import rclpy
 from cw_msgs.msg import SurfaceBuildProgress, SurfaceUpdate
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
 from cw_ros.nodes.common import (PROGRESS_QOS, SURFACE_UPDATE_QOS, StartupError, clock_seconds,
                                  declare, resolve_config_path, seconds_to_stamp, short_message)
 from cw_ros.nodes.lifecycle import ManagedNode
