@@ -1,6 +1,6 @@
 """cw_ros: crosswind warnings for road and rail traffic from live anemometer data.
 
-Layers (imports point downwards only; see README "Layout"):
+Layers (imports point downwards only; README "Where things live"):
 
 - ``nodes``, ``commands``: rclpy adapters (the only place that imports rclpy or the cw_msgs
   types) and the ``crosswind`` command line;

@@ -210,7 +210,7 @@ def test_forecast_beats_persistence_at_30_min_on_every_storm(storm_backtest):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="not calibrated within the stated band at 30 min: "
                    "rises are under-forecast at p < 0.1 (observed 0.15) and over-forecast "
-                   "at p > 0.9 (observed 0.7); see README, Forecast. A logistic "
+                   "at p > 0.9 (observed 0.7); see docs/engineer.md, Forecast. A logistic "
                    "recalibration fitted on other storms (scripts/calibrate_forecast.py) "
                    "did not carry over to these: cw_ros.warning.forecast.CALIBRATION")
 def test_forecast_is_calibrated_at_30_min(storm_backtest):
