@@ -107,13 +107,12 @@ def test_ten_minute_archive_with_gaps_every_road_policy(tmp_path, stale_after,
          "stale_after": station_stale_after}]}
     site = write_site(tmp_path / "site.yaml", hold_time=1800.0, stale_after=stale_after,
                       extra=extra)
-    # the step-by-step emulation differs from the timer jumps (fast=True without skips, the
-    # implementation before this module) in the (10 s, 900 s) case: one recovery from a
-    # fail-safe is published at the heartbeat on the recovery deadline there and at the next
-    # snapshot (same second, the new snapshot's mean) here -- found while writing this test,
-    # already so at commit 723faa9, reported; the skips are compared with the timer jumps
-    fast = _compare(bag, site, ROAD_POLICIES, tmp_path,
-                    step_by_step=station_stale_after is None)
+    # the (10 s, 900 s) case once differed from the step-by-step emulation: the timer jumps
+    # repeated a snapshot at the tick before a recovery deadline for an anemometer counted
+    # silent by an earlier tick but with a sample since, which moved one change from the
+    # heartbeat on the deadline to the next snapshot (StatisticsScheduler.repeats_until now
+    # refuses such a repeat)
+    fast = _compare(bag, site, ROAD_POLICIES, tmp_path)
     assert sum(len(c) for c in fast.changes.values()) > 20
     if (station_stale_after or stale_after) > 600.0:   # else every report is stale on arrival
         for policy in ("wyoming", "risk"):

@@ -257,7 +257,7 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
                     continue
                 # only STALE repeats, which no monitor evaluates before its deadline
                 deadline = min(m.deadline for m in monitors.values())
-                limit = min(now, scheduler.repeats_until(),
+                limit = min(now, scheduler.repeats_until(t),
                             math.nextafter(deadline, -math.inf))
                 last = tick.last_at_or_before(limit) if limit > t else None
                 if last is not None and last > t:

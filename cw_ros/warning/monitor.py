@@ -114,15 +114,20 @@ class StatisticsScheduler:
             until = min(until, stats.stamp + stats.stale_after)
         return until
 
-    def repeats_until(self):
-        """The time up to which ticks only repeat STALE snapshots, else ``-inf``.
+    def repeats_until(self, t):
+        """The time up to which ticks from ``t`` on only repeat STALE snapshots, else ``-inf``.
 
         That is when some anemometers are reported silent (a STALE snapshot at every tick) and
-        the others stay quiet until then (see :meth:`repeat_silent`).
+        the others stay quiet until then (see :meth:`repeat_silent`).  An anemometer counted
+        silent by the last tick run but with a sample since (not silent at ``t``) is no
+        repeat: the tick at ``t`` resets its count and emits nothing, so that tick must run.
         """
         until, silent = math.inf, False
         for anemometer_id, stats in self.statistics.items():
             ticks = self._silent_ticks[anemometer_id]
+            if ticks >= 2 and math.isfinite(stats.stamp) and \
+                    not t - stats.stamp > stats.stale_after:
+                return -math.inf
             if math.isnan(stats.stamp) or ticks >= 2:
                 silent = True
             elif ticks:
