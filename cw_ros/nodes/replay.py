@@ -18,6 +18,7 @@ import argparse
 import importlib
 import sys
 import threading
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -113,6 +114,7 @@ class Player:
         self.node, self.bag, self.options = node, bag, options
         self.lockstep_lag, self.lockstep_timeout = float(lockstep_lag), float(lockstep_timeout)
         self.processed = -float("inf")   # newest statistics stamp seen on the lockstep topic
+        self.publish_retries = 0         # publishes refused by the middleware and retried
         self.lockstep = None
         if lockstep:
             from cw_msgs.msg import WindStatistics
@@ -201,12 +203,30 @@ class Player:
                 if self._stop.is_set():
                     return
                 self._publish_clock(log_time)
-                publisher.publish(message.message)  # the recorded CDR bytes
+                self._publish(publisher, message)  # the recorded CDR bytes
                 self.published += 1
                 last = log_time
             if not self.options.loop or first is None:
                 return
             loop_offset += (last - first) + int(1e9 * self.clock_period * self.options.rate)
+
+    def _publish(self, publisher, message, tries=200, pause=0.01):
+        """Publish, retrying while the middleware refuses (its reliable history is full).
+
+        Fast DDS refuses a reliable sample ("cannot publish data") when the history is full of
+        unacknowledged ones and a slow subscriber (a loaded machine) has not caught up within
+        its blocking time; waiting lets the acknowledgements arrive.  After ``tries`` refusals
+        (2 s) the error is raised: a subscriber that stalled that long is not a transient.
+        """
+        from rclpy._rclpy_pybind11 import RCLError
+        for attempt in range(tries):
+            try:
+                return publisher.publish(message.message)
+            except RCLError:
+                if attempt == tries - 1:
+                    raise
+                self.publish_retries += 1
+                time.sleep(pause)
 
     def _wait(self, pacer, log_time):
         """Wait for the message's deadline, ticking /clock in between."""
@@ -254,7 +274,9 @@ def main(args=None):
             player.wait_for_subscribers(cli.wait_for_subscribers)
         player.run()
         player.flush()
-        node.get_logger().info(f"done: {player.published} messages")
+        node.get_logger().info(f"done: {player.published} messages"
+                               + (f" ({player.publish_retries} publishes retried after the "
+                                  "middleware refused them)" if player.publish_retries else ""))
     except BagDamaged as exc:
         if player is not None:
             player.flush()   # what was played reaches the subscribers before the exit
