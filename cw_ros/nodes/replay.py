@@ -144,7 +144,6 @@ class Player:
 
     def wait_for_subscribers(self, timeout):
         """Wait up to ``timeout`` s until every publisher has at least one subscription."""
-        import time
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and not self._stop.is_set():
             if all(p.get_subscription_count() > 0 for p in self.publishers.values()):
@@ -172,7 +171,6 @@ class Player:
 
     def _wait_for_chain(self, log_time_ns):
         """Lockstep: spin until the chain's statistics reach ``log_time - lag`` (or timeout)."""
-        import time
         target = log_time_ns * 1e-9 - self.lockstep_lag
         deadline = time.monotonic() + self.lockstep_timeout
         while self.processed < target and time.monotonic() < deadline \
