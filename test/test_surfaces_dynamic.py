@@ -229,10 +229,6 @@ def test_rail_ci_build_covers_straight_track_and_both_curve_sides(tmp_path):
     with pytest.raises(ValueError, match="track case"):
         dynamic.build_dynamic_surface(RAIL, tmp_path / "x.npz", p["mean_speed"],
                                       p["vehicle_speed"], p["wind_angle"], ("wet",))
-    with pytest.raises(ValueError, match="acceleration"):
-        dynamic.build_dynamic_surface(CATALOGUE["truck"], tmp_path / "y.npz", p["mean_speed"],
-                                      p["vehicle_speed"], p["wind_angle"], ("wet",),
-                                      dynamic.Settings(acceleration=1.0))
 
 
 def _site_model(scale):

@@ -51,8 +51,9 @@ def register(subparsers):
                    help="dynamic model: grid and method settings (ci: a coarse grid with few "
                         "samples, for tests)")
     b.add_argument("--acceleration", type=float, default=0.0,
-                   help="dynamic model, rail: the train's acceleration a_c in m/s^2 from the "
-                        "gust's onset (section 6.1.1: +1, or -1 for braking; default 0)")
+                   help="dynamic model, road and rail: the vehicle's acceleration a_c in m/s^2 "
+                        "from the gust's onset (section 6.1.1: +1, or -1 for braking; "
+                        "default 0)")
     b.add_argument("--turbulence", action="store_true",
                    help="dynamic model: the constrained gust on NONAR turbulence (eq. 2.59) in "
                         "place of the 1-cos gust")
@@ -277,9 +278,6 @@ def _run_dynamic(args, catalogue):
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    road = [n for n, v in catalogue.items() if v.kind == "road"]
-    if args.acceleration != 0.0 and road:
-        raise ValueError(f"--acceleration: rail only (section 6.1.1), got {', '.join(road)}")
     gust_model = ""
     if args.gust_model is not None:
         from cw_ros.wind.site_calibration import load_site_model

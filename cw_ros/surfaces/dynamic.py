@@ -45,7 +45,7 @@ Cheaper points (measured in ``bench/bench_surface_build.py``):
 
 Options of the limit state (``Settings``): rail (``RailGustLimitState``: straight track and the
 R = 2000 m curve with 100 mm cant, wind from the inner or outer side, as conditions), the
-train's acceleration or braking (``acceleration``, section 6.1.1), a site-calibrated gust
+vehicle's acceleration or braking (``acceleration``, section 6.1.1), a site-calibrated gust
 amplitude (``gust_model``, section 7.2) and the constrained gust on NONAR turbulence
 (``turbulence``).
 
@@ -117,7 +117,7 @@ class Settings:
     relaxed_below: float = 1e-4
     relaxed_cov: float = 1.0
     screen: bool = True          # first batch's lines at their near end first (module notes)
-    acceleration: float = 0.0    # a_c in m/s^2, rail only (section 6.1.1; RailGustLimitState)
+    acceleration: float = 0.0    # a_c in m/s^2 from the gust's onset (section 6.1.1; limit_state)
     # a site gust model (section 7.2, `crosswind site calibrate`), its JSON text, for the gust
     # amplitude instead of eq. 2.74 (empty: eq. 2.74); the text keeps a build's key exact
     gust_model: str = ""
@@ -190,7 +190,8 @@ def make_limit_state(kind, model, u0, v0, alpha, condition, roughness_length, se
                                   acceleration=settings.acceleration, amplitude=amplitude,
                                   turbulence=settings.turbulence)
     return GustLimitState(model, u0, v0, alpha, FRICTION[condition], roughness_length,
-                          amplitude=amplitude, turbulence=settings.turbulence)
+                          amplitude=amplitude, turbulence=settings.turbulence,
+                          acceleration=settings.acceleration)
 
 
 def site_amplitudes(settings, vehicle_class, mean_speed, roughness_length):
@@ -502,9 +503,6 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
     if unknown:
         raise ValueError(f"unknown {'track case' if rail else 'road condition'} {unknown[0]!r}"
                          f" for {vehicle.vehicle_class}; known: {', '.join(known)}")
-    if settings.acceleration != 0.0 and not rail:
-        raise ValueError(f"acceleration: only the rail limit state has a varying speed, got "
-                         f"{settings.acceleration!r} m/s^2 for {vehicle.vehicle_class}")
     u0 = np.asarray(mean_speed, dtype=float)
     v0 = np.asarray(vehicle_speed, dtype=float)
     alpha = np.asarray(wind_angle, dtype=float)
@@ -557,7 +555,8 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
                   "amplitude eq. 2.74-2.76, duration eq. 2.77-2.79, coefficient factors, "
                   + ("rail_vehicle, eq. 5.5; track cases RAIL_TRACKS, speed v0 + a_c (t - "
                      "t_gust), section 6.1.1)" if rail else
-                     "eq. 5.6; records end 3 s after each sample's gust or at its failure)"),
+                     "eq. 5.6; records end 3 s after each sample's gust or at its failure; "
+                     "speed v0 + a_c (t - t_gust))"),
         "methods_used": methods,
         "gust_model": gust_meta,
         "vehicle_class": vehicle.vehicle_class,
@@ -586,7 +585,8 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
                        **({"tracks": {c: dict(zip(("curvature", "cant", "wind_side"),
                                                   RAIL_TRACKS[c])) for c in conditions},
                            "acceleration": settings.acceleration} if rail else
-                          {"friction": {c: FRICTION[c] for c in conditions}})},
+                          {"friction": {c: FRICTION[c] for c in conditions},
+                           "acceleration": settings.acceleration})},
         "monotone_enforced": {"applied": bool(report["cells"] or report["upper_cells"]),
                               **report},
     }

@@ -45,10 +45,13 @@ in full (the turbulence goes on after the gust).
 Loads: quasi-steady, eq. 3.45-3.46, inside the vehicle kernels (no admittance:
 conservative for short gusts).  Vehicle: ``road_vehicle`` (car, van, bus, truck) or
 ``car_trailer`` (both trailers; the factors act on the trailer, the exposed unit, the car's
-coefficients stay nominal), with the PID driver of section 4.1.4 and constant speed.
+coefficients stay nominal), with the PID driver of section 4.1.4, at constant speed or, with
+``acceleration``, accelerating or braking from the gust's onset (as the rail limit state,
+section 6.1.1; ``road_vehicle``, *Acceleration and braking*).
 
-Assumptions and validity: straight flat road (no road irregularity), constant ``v0`` (the
-kernels need ``v0 >= 1 m/s``; grid speeds below are evaluated at ``V_MIN``), ``alpha_w`` in
+Assumptions and validity: straight flat road (no road irregularity), ``v0`` constant or
+``v0 + a_c (t - GUST_START)`` (the kernels need ``v0 >= 1 m/s``; grid speeds below are
+evaluated at ``V_MIN``, and a braking vehicle is held there), ``alpha_w`` in
 ``[-pi/2, pi/2]``, wind from the right (the other side is the mirror image).  ``T_CAP`` (estimate):
 the 1-cos gust's rise then lasts 4 s, long against the roll and yaw time constants (below 1 s)
 and the driver's (1-2 s), so its peak loads are quasi-static; what a longer gust adds (longer
@@ -181,10 +184,17 @@ class GustLimitState:
         dynamic builder's ``Settings.gust_model``).  ``T`` given ``A`` stays eq. 2.77-2.79.
     turbulence : bool
         The constrained gust on NONAR turbulence (module notes) instead of the 1-cos gust.
+    acceleration : float
+        ``a_c`` in m/s^2 (> 0 accelerating, < 0 braking, 0 constant speed; |a_c| <= 5): the
+        speed is ``v0`` up to the gust's onset ``GUST_START`` and ``v0 + a_c (t - GUST_START)``
+        from it (eq. 3.6 with its origin at the onset, an estimate, as
+        :class:`RailGustLimitState`), held at 1 or 70 m/s (``road_vehicle.speed_history``);
+        with ``turbulence`` the path in the frozen field follows ``v(t)``.
     """
 
     def __init__(self, model, u0, v0, alpha_w, friction, roughness_length=0.05,
-                 mode="combined", fast=True, t_cap=T_CAP, amplitude=None, turbulence=False):
+                 mode="combined", fast=True, t_cap=T_CAP, amplitude=None, turbulence=False,
+                 acceleration=0.0):
         u0 = float(u0)
         if not (math.isfinite(u0) and 0.0 < u0 <= 60.0):
             raise ValueError(f"u0 must be in (0, 60] m/s, got {u0!r}")
@@ -208,8 +218,13 @@ class GustLimitState:
         if not (math.isfinite(self.t_cap) and 2.0 * DT_IN <= self.t_cap <= 600.0):
             raise ValueError(f"t_cap must be in [{2 * DT_IN:g}, 600] s, got {t_cap!r}")
         self.t = np.arange(int(round((GUST_START + self.t_cap + TAIL) / DT_IN)) + 1) * DT_IN
+        self.acceleration, _ = road_vehicle.check_acceleration(acceleration, GUST_START)
+        # v(t) for the frozen turbulence path; the scalar at constant speed (as before)
+        path_speed = (road_vehicle.speed_history(self.t, self.speed, self.acceleration,
+                                                 GUST_START)
+                      if self.acceleration != 0.0 else self.speed)
         self.variables = _variables(self, amplitude, COEFFICIENT_NAMES, turbulence,
-                                    self.speed, roughness_length)
+                                    path_speed, roughness_length)
         self.n_calls = 0
 
     def factors(self, x):
@@ -258,8 +273,10 @@ class GustLimitState:
         winds = self.winds(x)
         f = self.factors(x)
         extra = {}
+        if self.acceleration != 0.0:
+            extra.update(acceleration=self.acceleration, onset=GUST_START)
         if fast:
-            extra = dict(durations=self.durations(x), stop=(0.0, LATERAL_LIMIT, YAW_LIMIT))
+            extra.update(durations=self.durations(x), stop=(0.0, LATERAL_LIMIT, YAW_LIMIT))
         if self.is_trailer:
             return car_trailer.simulate(self.model, self.speed, self.friction, self.alpha_w,
                                         winds, DT_IN, self.t[-1], trailer_factors=f,

@@ -3,10 +3,11 @@
 The nonlinear double-track model of figure 4.24: car and trailer are planar rigid bodies (each
 with four Dugoff tyres, ``cw_ros.vehicles.tyres``, on two axles as eq. 4.32-4.34 write them)
 joined at the hitch, ``e_1`` behind the car's rear axle and ``e_2`` ahead of the trailer's front
-axle.  The car runs at constant speed ``V`` and is steered by the PID driver of eq. 4.25-4.27
-(``cw_ros.vehicles.driver``); the hitch angle is not small.  Each unit has a roll degree of
-freedom about the road surface, as the two-axle model (``cw_ros.vehicles.road_vehicle``), so
-the wheel loads and with them the tyres' friction limits follow the wind.
+axle.  The car runs at the speed ``V`` (constant, or with a prescribed acceleration, below) and
+is steered by the PID driver of eq. 4.25-4.27 (``cw_ros.vehicles.driver``); the hitch angle is
+not small.  Each unit has a roll degree of freedom about the road surface, as the two-axle
+model (``cw_ros.vehicles.road_vehicle``), so the wheel loads and with them the tyres' friction
+limits follow the wind.
 
 States (13): car lateral position ``y``, yaw ``psi``, lateral velocity ``v`` and yaw rate ``r``;
 trailer angle relative to the car ``Delta = psi_t - psi`` (the hitch angle ``theta_e``) and the
@@ -27,6 +28,16 @@ Together with the Newton-Euler equations of both bodies (each with its roll coup
 a 10 x 10 linear system for ``v', r', a_t, r_t', F_h, F_drive, phi_c'', phi_t''``, solved at
 every evaluation.  The hitch carries no vertical load (each unit's weight on its own axles,
 lever rule): the nose weight is not in the tables.
+
+Acceleration and braking (issue 10; ``simulate(acceleration=a_c, onset=t_g)``): the car's
+speed is prescribed as in ``road_vehicle`` (*Acceleration and braking*): ``V(t)`` in the relative
+wind of both units, the kinematics and the lateral balances; ``u' = a_c`` enters the car's
+longitudinal balance (the drive force unknown takes ``m a_c`` more) and the hitch constraint's
+``x`` row, so the trailer is pulled or pushed through the hitch force and its longitudinal
+acceleration comes out of the 10 x 10 system.  Each unit's wheel loads take the quasi-static
+longitudinal transfer ``m h a_c / L`` of its own inertia (the drive, brake and hitch forces at
+road level: the hitch height is not in the tables).  The same neglects as there (no friction
+ellipse; the driver only steers).  ``a_c = 0`` is bit for bit the constant-speed kernel.
 
 Vertical model, reduced: no heave, pitch or unsprung masses (their dynamics hardly touch the
 unloading, see ``road_vehicle``); the wheel loads are ``F_z0 - lift and pitch shares
@@ -57,7 +68,8 @@ from cw_ros.vehicles.driver import DERIVATIVE_FILTER, STEER_LIMIT, PIDDriver
 from cw_ros.vehicles.failure_modes import axle_roll_stiffness
 from cw_ros.vehicles.road_vehicle import (AIR_DENSITY, GRAVITY, OFFSET_VALID, ROLL_VALID,
                                           YAW_VALID, _check_case, _fold, _interp, _side_form,
-                                          check_wind_batch, sample_steps)
+                                          _speed_at, check_acceleration, check_wind_batch,
+                                          sample_steps)
 from cw_ros.vehicles.tyres import dugoff_lateral
 
 N_STATES = 13
@@ -67,12 +79,13 @@ N_STATES = 13
  U_AREA, U_HREF, U_LREF, U_CS90, U_CSB, U_CL0, U_CL90, U_CMX90, U_CMXB, U_CMY0, U_CMY90,
  U_CMZ45, U_CD0, U_FS, U_FL, U_FMX, U_FMY, U_FMZ, U_FD) = range(34)
 UNIT = 34
-G_E1, G_E2, G_RHO, G_V, G_MU, G_ALPHA = range(2 * UNIT, 2 * UNIT + 6)
-N_PARAMS = 2 * UNIT + 6
+G_E1, G_E2, G_RHO, G_V, G_MU, G_ALPHA, G_AC, G_TA = range(2 * UNIT, 2 * UNIT + 8)
+N_PARAMS = 2 * UNIT + 8
 PERFORMANCE = ("min_load_ratio_front", "min_load_ratio_rear", "max_abs_y", "max_abs_psi",
                "max_tyre_utilisation", "car_min_load_ratio_front", "car_min_load_ratio_rear")
 HISTORY = ("t", "u", "trailer_side_force", "y", "psi", "hitch_angle", "steer", "y_trailer",
-           "fz_lf", "fz_rf", "fz_lr", "fz_rr", "fz_lf_t", "fz_rf_t", "fz_lr_t", "fz_rr_t")
+           "fz_lf", "fz_rf", "fz_lr", "fz_rr", "fz_lf_t", "fz_rf_t", "fz_lr_t", "fz_rr_t",
+           "speed")
 
 
 @dataclass(frozen=True)
@@ -165,15 +178,22 @@ class CarTrailer:
                    p["hitch_to_rear_axle"], p["trailer_hitch_to_front_axle"])
 
     def as_array(self, speed, friction, alpha_w, car_factors=(1.0,) * 6,
-                 trailer_factors=(1.0,) * 6, air_density=AIR_DENSITY):
-        """Kernel parameter vector; factors multiply ``(C_S, C_L, C_Mx, C_My, C_Mz, C_D)``."""
+                 trailer_factors=(1.0,) * 6, air_density=AIR_DENSITY, acceleration=0.0,
+                 onset=0.0):
+        """Kernel parameter vector; factors multiply ``(C_S, C_L, C_Mx, C_My, C_Mz, C_D)``.
+
+        ``speed`` is ``v0``, ``acceleration`` ``a_c`` from ``onset`` s
+        (``road_vehicle.speed_history``).
+        """
         speed, friction, alpha_w = _check_case(speed, friction, alpha_w)
+        acceleration, onset = check_acceleration(acceleration, onset)
         for name, f in (("car_factors", car_factors), ("trailer_factors", trailer_factors)):
             f = np.asarray(f, dtype=float)
             if f.shape != (6,) or np.any(~np.isfinite(f)) or np.any(f < 0.0):
                 raise ValueError(f"{name} must be 6 finite values >= 0, got {f!r}")
         return np.concatenate([self.car.block(car_factors), self.trailer.block(trailer_factors),
-                               [self.e1, self.e2, air_density, speed, friction, alpha_w]])
+                               [self.e1, self.e2, air_density, speed, friction, alpha_w,
+                                acceleration, onset]])
 
 
 @njit(cache=True)
@@ -206,10 +226,11 @@ def _unit_aero(p, o, psi, vxb, vyb, u, alpha_w, rho, out):
 
 
 @njit(cache=True)
-def _unit_tyres(p, o, vxb, vyb, ru, delta, phi, phid, aero, mu, fz, out):
+def _unit_tyres(p, o, vxb, vyb, ru, delta, phi, phid, aero, mu, fz, out, a_x):
     """Wheel loads ``fz`` (lf, rf, lr, rr) and tyre forces of one unit.
 
     ``out`` = sum F_x, sum F_y, yaw moment about the CG, roll moment of the suspension.
+    ``a_x``: the prescribed longitudinal acceleration (module notes), 0 at constant speed.
     """
     lf, lr, T = p[o + U_LF], p[o + U_LR], p[o + U_T]
     L = lf + lr
@@ -217,6 +238,12 @@ def _unit_tyres(p, o, vxb, vyb, ru, delta, phi, phid, aero, mu, fz, out):
     lift, m_y = aero[2], aero[4]
     front = 0.5 * m * GRAVITY * lr / L - 0.5 * lift * lr / L + 0.5 * m_y / L
     rear = 0.5 * m * GRAVITY * lf / L - 0.5 * lift * lf / L - 0.5 * m_y / L
+    if a_x != 0.0:
+        # quasi-static longitudinal load transfer of the unit's own inertia, the drive, brake
+        # and hitch forces at road level (the hitch height is not in the tables)
+        shift = 0.5 * m * p[o + U_H] * a_x / L
+        front -= shift
+        rear += shift
     m_f = p[o + U_KPF] * phi + p[o + U_CPF] * phid
     m_r = p[o + U_KPR] * phi + p[o + U_CPR] * phid
     fz[0] = max(front + m_f / T, 0.0)
@@ -287,7 +314,8 @@ def _rhs(t, x, p, gains, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
     Wheel loads into ``fz_c``, ``fz_t``; ``rec`` = u, trailer side force, steering, trailer
     lateral position, sum of side forces, sum of wheel loads.
     """
-    V, alpha_w, rho, mu = p[G_V], p[G_ALPHA], p[G_RHO], p[G_MU]
+    V, a_x = _speed_at(t, p[G_V], p[G_AC], p[G_TA])
+    alpha_w, rho, mu = p[G_ALPHA], p[G_RHO], p[G_MU]
     oc, ot = 0, UNIT
     c = p[oc + U_LR] + p[G_E1]
     d = p[ot + U_LF] + p[G_E2]
@@ -313,8 +341,8 @@ def _rhs(t, x, p, gains, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
     tyre_t = work[16:20]
     _unit_aero(p, oc, psi, V, v, u, alpha_w, rho, aero_c)
     _unit_aero(p, ot, psi + dl, vxt, vyt, u, alpha_w, rho, aero_t)
-    _unit_tyres(p, oc, V, v, r, delta, x[X_PHC], x[X_PHCD], aero_c, mu, fz_c, tyre_c)
-    _unit_tyres(p, ot, vxt, vyt, rt, 0.0, x[X_PHT], x[X_PHTD], aero_t, mu, fz_t, tyre_t)
+    _unit_tyres(p, oc, V, v, r, delta, x[X_PHC], x[X_PHCD], aero_c, mu, fz_c, tyre_c, a_x)
+    _unit_tyres(p, ot, vxt, vyt, rt, 0.0, x[X_PHT], x[X_PHTD], aero_t, mu, fz_t, tyre_t, a_x)
     m, msc, hc = p[oc + U_M], p[oc + U_MS], p[oc + U_H]
     mt, mst, ht = p[ot + U_M], p[ot + U_MS], p[ot + U_H]
     # trailer forces (tyres, drag, side) in trailer axes, then car axes
@@ -329,7 +357,7 @@ def _rhs(t, x, p, gains, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
     b[0] = tyre_c[1] + aero_c[1] - m * r * V
     a[1, 5] = -1.0
     a[1, 7] = -1.0
-    b[1] = tyre_c[0] - aero_c[0] + m * r * v
+    b[1] = tyre_c[0] - aero_c[0] + m * r * v - m * a_x      # car: m (u' - r v), u' = a_x
     a[2, 1] = p[oc + U_IZ]
     a[2, 6] = c
     b[2] = tyre_c[2] + aero_c[5]
@@ -355,6 +383,8 @@ def _rhs(t, x, p, gains, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
     a[8, 2] = 1.0
     a[8, 4] = -d * sd
     b[8] = -r * v + r * r * c + rt * rt * d * cd
+    if a_x != 0.0:       # the car's longitudinal acceleration u' at the hitch
+        b[8] += a_x
     a[9, 0] = -1.0
     a[9, 1] = c
     a[9, 3] = 1.0
@@ -381,6 +411,7 @@ def _rhs(t, x, p, gains, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
     rec[3] = x[X_Y] - c * math.sin(psi) - d * math.sin(psi + dl)
     rec[4] = abs(aero_c[1]) + abs(aero_t[1])
     rec[5] = fz_c[0] + fz_c[1] + fz_c[2] + fz_c[3] + fz_t[0] + fz_t[1] + fz_t[2] + fz_t[3]
+    rec[6] = V
 
 
 @njit(cache=True)
@@ -402,7 +433,7 @@ def _simulate_one(p, gains, wind, dt_in, dt, n_steps, stop, record_every, hist, 
     xt = np.empty(N_STATES)
     fz_c = np.empty(4)
     fz_t = np.empty(4)
-    rec = np.empty(6)
+    rec = np.empty(7)
     work = np.empty(20)
     a = np.empty((10, 10))
     b = np.empty(10)
@@ -434,6 +465,7 @@ def _simulate_one(p, gains, wind, dt_in, dt, n_steps, stop, record_every, hist, 
             for i in range(4):
                 hist[n_rec, 8 + i] = fz_c[i]
                 hist[n_rec, 12 + i] = fz_t[i]
+            hist[n_rec, 16] = rec[6]
             n_rec += 1
         if k == n_steps:
             break
@@ -480,11 +512,12 @@ DEFAULT_STEP = 2e-3   # s; test_car_trailer's convergence test
 
 def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=None,
              car_factors=None, trailer_factors=None, dt=DEFAULT_STEP, record_every=0,
-             air_density=AIR_DENSITY, durations=None, stop=None):
+             air_density=AIR_DENSITY, durations=None, stop=None, acceleration=0.0, onset=0.0):
     """Integrate a batch of samples in parallel (numba, fixed-step RK4).
 
     Parameters as ``road_vehicle.simulate`` (no road irregularity: the reduced vertical
-    model has no unsprung masses); factors per sample for car and trailer, shape (n, 6).
+    model has no unsprung masses; ``acceleration`` and ``onset`` likewise, module notes);
+    factors per sample for car and trailer, shape (n, 6).
 
     Returns
     -------
@@ -492,8 +525,8 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
         Columns ``PERFORMANCE``: the trailer's front and rear axle minimum load ratios, the
         larger of car's and trailer's ``max |y|`` and of their ``max |heading|``, the side
         forces over the friction available, then the car's two axle load ratios.
-    history : ndarray (n, n_rec, 16) or None
-        Columns ``HISTORY``.
+    history : ndarray (n, n_rec, 17) or None
+        Columns ``HISTORY`` (``speed``: the car's ``v(t)``).
     """
     if driver is None:
         driver = PIDDriver()
@@ -505,8 +538,8 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     for name, f in (("car_factors", cf), ("trailer_factors", tf)):
         if f.shape != (n, 6):
             raise ValueError(f"{name} must have shape ({n}, 6), got {f.shape}")
-    params = np.stack([vehicle.as_array(speed, friction, alpha_w, cf[i], tf[i], air_density)
-                       for i in range(n)])
+    params = np.stack([vehicle.as_array(speed, friction, alpha_w, cf[i], tf[i], air_density,
+                                        acceleration, onset) for i in range(n)])
     n_steps = int(round(duration / dt))
     steps, stop = sample_steps(n, duration, dt, durations, stop)
     record_every = int(record_every)
@@ -526,6 +559,7 @@ def _plain_python(dispatcher):
     from cw_ros.vehicles import tyres
     names = {"_unit_aero": _unit_aero, "_unit_tyres": _unit_tyres, "_interp": _interp,
              "_fold": _fold, "_side_form": _side_form, "dugoff_lateral": tyres.dugoff_lateral,
+             "_speed_at": _speed_at,
              "_solve_in_place": _solve_in_place}
     namespace = dict(globals())
     for name, f in names.items():
@@ -535,7 +569,7 @@ def _plain_python(dispatcher):
 
 def _python_call(p, gains, wind, dt_in):
     rhs = _plain_python(_rhs)
-    fz_c, fz_t, rec, work = np.empty(4), np.empty(4), np.empty(6), np.empty(20)
+    fz_c, fz_t, rec, work = np.empty(4), np.empty(4), np.empty(7), np.empty(20)
     a, b = np.empty((10, 10)), np.empty(10)
 
     def call(t, x):
@@ -547,13 +581,14 @@ def _python_call(p, gains, wind, dt_in):
 
 
 def reference_rhs(vehicle, speed, friction, alpha_w, driver, wind_samples, dt_in,
-                  air_density=AIR_DENSITY):
+                  air_density=AIR_DENSITY, acceleration=0.0, onset=0.0):
     """``f(t, x)`` for ``solve_ivp``: the kernel's right-hand side run as plain Python.
 
     Every numba function it calls is rebound to its plain-Python form, so this is the same
     equations with nothing compiled (slow; for the tests and the benchmark's baseline).
     """
-    p = vehicle.as_array(speed, friction, alpha_w, air_density=air_density)
+    p = vehicle.as_array(speed, friction, alpha_w, air_density=air_density,
+                         acceleration=acceleration, onset=onset)
     call = _python_call(p, driver.as_array(), np.asarray(wind_samples, dtype=float), dt_in)
     return lambda t, x: call(t, x)[0]
 

@@ -33,16 +33,36 @@ Derived where the dissertation's equations are garbled or leave out a term:
 - Pitch (eq. 4.8) uses the aerodynamic pitching moment about the road-level transverse axis
   under the centre of gravity; at constant speed the drive force at the road balances the drag,
   so the drag's lever is exactly that axis's.
-- Longitudinal motion and wheel spin (eq. 4.9, 4.11, 4.17, 4.20) are *left out*: the speed ``V``
-  is held constant (the driver holds the throttle; the dissertation's runs also keep
-  ``v0``), the tyres roll freely (``S = 0`` in eq. 4.21-4.24) and carry lateral force only.
-  This removes the stiff wheel-spin mode; it leaves out the small loss of lateral grip under
-  traction.
+- Longitudinal motion and wheel spin (eq. 4.9, 4.11, 4.17, 4.20) are *left out*: the speed
+  ``V`` is prescribed, constant by default (the driver holds the throttle; the dissertation's
+  road runs keep ``v0``) or with a constant acceleration (below), the tyres roll freely
+  (``S = 0`` in eq. 4.21-4.24) and carry lateral force only.  This removes the stiff
+  wheel-spin mode; it leaves out the small loss of lateral grip under traction or braking.
 - The unsprung masses' own lateral inertia and the tyre lateral relaxation are neglected.
 - The yawing moment of the side force about the centre of gravity uses the mid-length over the
   middle of the wheelbase (no overhangs in the tables): ``M_z,cg = M_z,mid - (l_r - l_f)/2 F_S``.
 - Eq. 4.16's yaw moment is written with each wheel's position ``(x_i, y_i)``:
   ``I_zz r' = sum (x_i F_y,i - y_i F_x,i) + M_z`` (the printed matrix has sign slips).
+
+Acceleration and braking (issue 10; section 3.1.1, eq. 3.6-3.8)
+----------------------------------------------------------------
+``simulate(acceleration=a_c, onset=t_g)`` prescribes ``V(t) = v0`` up to ``t_g`` and
+``v0 + a_c (t - t_g)`` from it (eq. 3.6 with its time origin at ``t_g``; the limit state puts it
+at the gust's onset, as the rail one does), held at 1 or 70 m/s (the model's range) once it
+gets there.  Everything that uses ``V`` follows ``V(t)``: the relative wind and so the six loads
+(eq. 3.6-3.8 into 3.45-3.46, recorded as ``v_res``, ``beta_w``), the kinematics ``y'`` and the
+lateral balance ``m (v' + r V(t))``, the tyres' slip angles.  Added for ``a_c != 0``: the sprung
+mass's inertia ``- m_s h a_c`` in the pitch balance (eq. 4.8; the drive or brake forces act at
+road level, the pitch axis here), which moves load to the front axle under braking and to the
+rear under acceleration, about ``m_s h |a_c| / L`` in all.  Left out (assumptions): the tyres'
+longitudinal force ``m a_c`` + drag does not take friction from the lateral force (no friction
+ellipse; at ``|a_c| = 1 m/s^2`` it is about ``0.1 g`` of the ``mu g`` = 0.9 g dry, 0.5 g wet
+available, so sideslip in the wet is somewhat understated under braking and acceleration
+alike), no drive-line or brake dynamics.  The driver (eq. 4.25-4.27) keeps the gains of
+section 4.1.4 at every speed and steers only: it neither brakes nor lifts in a gust (as the
+dissertation's road runs, section 7.3: "no braking"); its course error ``psi + atan(v / V)``
+uses ``V(t)``.  ``a_c = 0`` takes exactly the constant-speed path (``_speed_at`` returns
+``v0`` and a zero rate), bit for bit the results of before.
 
 Wind input (``u`` at the reference height, see *The height of u0* below) enters through the
 relative wind of eq. 3.1-3.5 with the vehicle's own heading and lateral velocity, and the six
@@ -74,8 +94,9 @@ Recommendation: keep ``u0`` at the class reference height everywhere, say so in 
 metadata, and convert the 10-m mean with the site's roughness (the engine does this today).
 
 Validity: straight, flat road; ``V >= 1 m/s``; small roll and pitch; wind angle ``alpha_w`` in
-``[-pi/2, pi/2]`` with ``u >= 0``; steady tyres; no braking, no stability control (as the
-dissertation, section 7.3).
+``[-pi/2, pi/2]`` with ``u >= 0``; steady tyres; no braking by the driver, no stability control
+(as the dissertation, section 7.3); a prescribed constant acceleration or deceleration where
+asked (above).
 """
 
 import math
@@ -91,6 +112,7 @@ from cw_ros.vehicles.tyres import dugoff_forces, dugoff_lateral
 GRAVITY = 9.80665       # m/s^2, standard gravity
 AIR_DENSITY = 1.225     # kg/m^3, ISA sea level
 FRICTION = {"dry": 0.9, "wet": 0.5}   # section 4.1, after [48]
+SPEED_MIN, SPEED_MAX = 1.0, 70.0      # m/s, the speeds the model is valid for (_check_case)
 N_STATES = 21
 WHEELS = ("lf", "rf", "lr", "rr")
 # wheel order lf, rf, lr, rr: longitudinal sign (+1 front, -1 rear) and lateral sign (+1 left)
@@ -101,8 +123,8 @@ _LEFT = np.array([1.0, -1.0, 1.0, -1.0])
 (P_M, P_MS, P_LF, P_LR, P_T, P_H, P_IX, P_IY, P_IZ, P_KSF, P_KSR, P_CSF, P_CSR, P_CAF, P_CAR,
  P_MUF, P_MUR, P_KTF, P_KTR, P_KR, P_AREA, P_HREF, P_LREF, P_CS90, P_CSB, P_CL0, P_CL90,
  P_CMX90, P_CMXB, P_CMY0, P_CMY90, P_CMZ45, P_CD0, P_RHO, P_V, P_MU, P_ALPHA, P_FS, P_FL,
- P_FMX, P_FMY, P_FMZ, P_FD) = range(43)
-N_PARAMS = 43
+ P_FMX, P_FMY, P_FMZ, P_FD, P_AC, P_TA) = range(45)
+N_PARAMS = 45
 # state indices
 (S_Y, S_PSI, S_V, S_R, S_PHI, S_PHID, S_ZS, S_ZSD, S_TH, S_THD) = range(10)
 S_ZU, S_ZUD, S_IY, S_IPSI, S_PSIF = 10, 14, 18, 19, 20
@@ -187,9 +209,15 @@ class RoadVehicle:
         rear = 0.5 * self.sprung_mass * g * lf / L + self.unsprung_rear * g
         return np.array([front, front, rear, rear])
 
-    def as_array(self, speed, friction, alpha_w, factors=(1.0,) * 6, air_density=AIR_DENSITY):
-        """Pack for the kernels; ``factors`` multiply ``(C_S, C_L, C_Mx, C_My, C_Mz, C_D)``."""
+    def as_array(self, speed, friction, alpha_w, factors=(1.0,) * 6, air_density=AIR_DENSITY,
+                 acceleration=0.0, onset=0.0):
+        """Pack for the kernels; ``factors`` multiply ``(C_S, C_L, C_Mx, C_My, C_Mz, C_D)``.
+
+        ``speed`` is ``v0``; ``acceleration`` ``a_c`` in m/s^2 from ``onset`` s
+        (:func:`speed_history`).
+        """
         speed, friction, alpha_w = _check_case(speed, friction, alpha_w)
+        acceleration, onset = check_acceleration(acceleration, onset)
         c = self.coefficients
         out = np.empty(N_PARAMS)
         out[:P_AREA] = (self.mass, self.sprung_mass, self.cg_to_front_axle,
@@ -208,7 +236,9 @@ class RoadVehicle:
         f = np.asarray(factors, dtype=float)
         if f.shape != (6,) or np.any(~np.isfinite(f)) or np.any(f < 0.0):
             raise ValueError(f"factors must be 6 finite values >= 0, got {factors!r}")
-        out[P_FS:] = f
+        out[P_FS:P_AC] = f
+        out[P_AC] = acceleration
+        out[P_TA] = onset
         return out
 
 
@@ -223,19 +253,44 @@ def _check_case(speed, friction, alpha_w):
     return speed, friction, alpha_w
 
 
+def check_acceleration(acceleration, onset):
+    """``a_c`` in [-5, 5] m/s^2 and its onset time (s, finite, >= 0), or ValueError."""
+    acceleration, onset = float(acceleration), float(onset)
+    if not (math.isfinite(acceleration) and abs(acceleration) <= 5.0):
+        raise ValueError(f"acceleration must be in [-5, 5] m/s^2, got {acceleration!r}")
+    if not (math.isfinite(onset) and onset >= 0.0):
+        raise ValueError(f"onset must be finite and >= 0 s, got {onset!r}")
+    return acceleration, onset
+
+
+def speed_history(t, v0, acceleration=0.0, onset=0.0):
+    """``v(t)`` in m/s as the kernels apply it (eq. 3.6 from ``onset``), plain numpy.
+
+    ``v0`` up to ``onset``, then ``v0 + a_c (t - onset)``, held in ``[SPEED_MIN, SPEED_MAX]``
+    (the model's validity) once it reaches a bound.  Written apart from the kernel's
+    ``_speed_at`` for the tests and for the frozen turbulence path of the limit state.
+    """
+    t = np.asarray(t, dtype=float)
+    v = float(v0) + float(acceleration) * np.maximum(t - float(onset), 0.0)
+    return np.clip(v, SPEED_MIN, SPEED_MAX) if acceleration != 0.0 else np.full(t.shape,
+                                                                                float(v0))
+
+
 # ---------------------------------------------------------------------------------------------
 # plain-Python reference right-hand side (for scipy.integrate.solve_ivp in the tests)
 
 
 def reference_rhs(vehicle, speed, friction, alpha_w, driver, wind, road=None,
-                  factors=(1.0,) * 6, air_density=AIR_DENSITY):
+                  factors=(1.0,) * 6, air_density=AIR_DENSITY, acceleration=0.0, onset=0.0):
     """Right-hand side ``f(t, x)`` of the model in plain numpy, for ``solve_ivp``.
 
     ``wind(t)`` gives the total wind speed at the reference height in m/s; ``road(t)`` the
-    road heights under the four wheels (lf, rf, lr, rr) in m (default flat).  Written from the
+    road heights under the four wheels (lf, rf, lr, rr) in m (default flat); ``speed`` is
+    ``v0``, ``acceleration`` and ``onset`` as :func:`speed_history`.  Written from the
     equations in the module docstring independently of the numba kernel; slow.
     """
-    speed, friction, alpha_w = _check_case(speed, friction, alpha_w)
+    v0, friction, alpha_w = _check_case(speed, friction, alpha_w)
+    acceleration, onset = check_acceleration(acceleration, onset)
     veh = vehicle
     c = veh.coefficients
     gains = driver.as_array()
@@ -254,6 +309,9 @@ def reference_rhs(vehicle, speed, friction, alpha_w, driver, wind, road=None,
     def rhs(t, x):
         y, psi, v, r, phi, phid, zs, zsd, th, thd = x[:10]
         zu, zud = x[S_ZU:S_ZU + 4], x[S_ZUD:S_ZUD + 4]
+        # prescribed v(t) (eq. 3.6) and its rate, 0 where v(t) is held at a bound
+        speed = float(speed_history(t, v0, acceleration, onset))
+        a_x = acceleration if (t > onset and SPEED_MIN < speed < SPEED_MAX) else 0.0
         ydot = speed * math.sin(psi) + v * math.cos(psi)
         course = psi + math.atan2(v, speed)
         delta = 0.0
@@ -303,7 +361,9 @@ def reference_rhs(vehicle, speed, friction, alpha_w, driver, wind, road=None,
         phidd = (a11 * b2 - a21 * b1) / det
         rdot = (np.sum(x_w * fy_b - y_w * fx_b) + m_z) / veh.yaw_inertia
         zsdd = (fs.sum() + lift) / ms
-        thdd = (m_y - lf * (fs[0] + fs[1]) + lr * (fs[2] + fs[3])) / veh.pitch_inertia
+        # the inertia of the sprung mass under a_x (longitudinal forces at road level)
+        thdd = (m_y - lf * (fs[0] + fs[1]) + lr * (fs[2] + fs[3])
+                - ms * h * a_x) / veh.pitch_inertia
         zudd = (-fs + (fz - fz0)) / m_u
         out = np.empty(N_STATES)
         out[:10] = (ydot, r, vdot, rdot, phid, phidd, zsd, zsdd, thd, thdd)
@@ -362,13 +422,30 @@ def _fold(p):
 
 
 @njit(cache=True)
+def _speed_at(t, v0, a, onset):
+    """``v(t)`` and ``dv/dt`` (eq. 3.6 from ``onset``; ``speed_history``).
+
+    With ``a = 0`` exactly ``v0`` and 0, so a constant-speed run is unchanged bit for bit.
+    """
+    if a == 0.0 or t <= onset:
+        return v0, 0.0
+    v = v0 + a * (t - onset)
+    if v <= SPEED_MIN:
+        return SPEED_MIN, 0.0
+    if v >= SPEED_MAX:
+        return SPEED_MAX, 0.0
+    return v, a
+
+
+@njit(cache=True)
 def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
     """The model's right-hand side, written into ``out``.
 
-    Also writes the aerodynamic loads (``loads`` = F_S, F_L, M_x, M_y, M_z(cg), u) and the
-    wheel loads ``fz`` for the recorder; returns the steering angle.
+    Also writes the aerodynamic loads (``loads`` = F_S, F_L, M_x, M_y, M_z(cg), u, v(t),
+    V_res^2, beta_w) and the wheel loads ``fz`` for the recorder; returns the steering angle.
     """
-    speed, alpha_w = p[P_V], p[P_ALPHA]
+    speed, a_x = _speed_at(t, p[P_V], p[P_AC], p[P_TA])
+    alpha_w = p[P_ALPHA]
     lf, lr, T, h = p[P_LF], p[P_LR], p[P_T], p[P_H]
     m, ms = p[P_M], p[P_MS]
     psi, v, r, phi = x[S_PSI], x[S_V], x[S_R], x[S_PHI]
@@ -453,7 +530,9 @@ def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
     out[S_ZS] = x[S_ZSD]
     out[S_ZSD] = (sum_fs + lift) / ms
     out[S_TH] = x[S_THD]
-    out[S_THD] = (m_y - lf * sum_fs_front + lr * sum_fs_rear) / p[P_IY]
+    # the sprung mass's inertia under a_x: its longitudinal forces act at road level (the
+    # pitch axis of eq. 4.8 here), h below its centre of gravity; 0 at constant speed
+    out[S_THD] = (m_y - lf * sum_fs_front + lr * sum_fs_rear - ms * h * a_x) / p[P_IY]
     out[S_IY] = x[S_Y]
     out[S_IPSI] = course
     out[S_PSIF] = (course - x[S_PSIF]) / DERIVATIVE_FILTER
@@ -463,6 +542,9 @@ def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
     loads[3] = m_y
     loads[4] = m_z
     loads[5] = u
+    loads[6] = speed
+    loads[7] = a_long * a_long + a_lat * a_lat
+    loads[8] = beta
     return delta
 
 
@@ -473,7 +555,7 @@ OFFSET_VALID = 20.0   # m (eq. 5.2's limit is 0.5)
 
 # columns of the recorded history
 HISTORY = ("t", "u", "side_force", "lift", "rolling_moment", "y", "psi", "steer",
-           "fz_lf", "fz_rf", "fz_lr", "fz_rr")
+           "fz_lf", "fz_rf", "fz_lr", "fz_rr", "speed", "v_res", "beta_w")
 # performance values per sample
 PERFORMANCE = ("min_load_ratio_front", "min_load_ratio_rear", "max_abs_y", "max_abs_psi",
                "max_tyre_utilisation")
@@ -487,7 +569,7 @@ def _simulate_one(p, gains, wind, road, dt_in, dt, n_steps, stop, record_every, 
     k3 = np.empty(N_STATES)
     k4 = np.empty(N_STATES)
     xt = np.empty(N_STATES)
-    loads = np.empty(6)
+    loads = np.empty(9)
     fz = np.empty(4)
     zr = np.zeros(4)
     has_road = road.shape[0] == 4
@@ -531,6 +613,9 @@ def _simulate_one(p, gains, wind, road, dt_in, dt, n_steps, stop, record_every, 
             hist[n_rec, 7] = delta
             for i in range(4):
                 hist[n_rec, 8 + i] = fz[i]
+            hist[n_rec, 12] = loads[6]
+            hist[n_rec, 13] = math.sqrt(loads[7])
+            hist[n_rec, 14] = loads[8]
             n_rec += 1
         if k == n_steps:
             break
@@ -646,14 +731,15 @@ def sample_steps(n, duration, dt, durations=None, stop=None):
 
 def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=None,
              factors=None, roads=None, dt=DEFAULT_STEP, record_every=0,
-             air_density=AIR_DENSITY, durations=None, stop=None):
+             air_density=AIR_DENSITY, durations=None, stop=None, acceleration=0.0, onset=0.0):
     """Integrate a batch of samples in parallel (numba, fixed-step RK4).
 
     Parameters
     ----------
     vehicle : RoadVehicle
     speed, friction, alpha_w : float
-        Vehicle speed in m/s (1-70), road friction (0.9 dry, 0.5 wet), wind angle in rad.
+        Vehicle speed ``v0`` in m/s (1-70), road friction (0.9 dry, 0.5 wet), wind angle in
+        rad.
     winds : array_like, shape (n, n_t)
         Total wind speed at the class's reference height in m/s, sampled every ``dt_in`` s
         from ``t = 0`` (linear interpolation between, held after the end).
@@ -679,6 +765,11 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
         ``max |y| >= stop[1]`` or its ``max |psi| >= stop[2]`` (the limits of eq. 5.2-5.4:
         once failed on the combined criterion eq. 5.6 the sample stays failed); its
         performance values are those reached by then.  Default: never.
+    acceleration, onset : float
+        ``a_c`` in m/s^2 (|a_c| <= 5; > 0 accelerating, < 0 braking) from ``onset`` s: the
+        speed is ``v0`` up to ``onset``, then ``v0 + a_c (t - onset)`` (eq. 3.6), held at 1
+        or 70 m/s once it gets there (``speed_history``; module notes, *Acceleration and
+        braking*).  Default: constant speed, bit for bit the constant-speed kernel.
 
     Returns
     -------
@@ -686,8 +777,10 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
         Columns ``PERFORMANCE``: minimum windward-or-lee wheel load ratio ``Q_dyn/Q_sta`` on
         the front and on the rear axle (eq. 5.3 per axle), ``max |y|`` (eq. 5.2), ``max |psi|``
         (eq. 5.4) and the largest side force over the friction available.
-    history : ndarray, shape (n, n_rec, 12) or None
-        Columns ``HISTORY``; rows after a sample stopped stay zero.
+    history : ndarray, shape (n, n_rec, 15) or None
+        Columns ``HISTORY`` (``speed`` is ``v(t)``, ``v_res`` and ``beta_w`` the relative
+        wind speed and yaw angle in the body's axes, eq. 3.1-3.8); rows after a sample
+        stopped stay zero.
 
     Notes
     -----
@@ -705,8 +798,8 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     factors = np.asarray(factors, dtype=float)
     if factors.shape != (n, 6):
         raise ValueError(f"factors must have shape ({n}, 6), got {factors.shape}")
-    params = np.stack([vehicle.as_array(speed, friction, alpha_w, f, air_density)
-                       for f in factors])
+    params = np.stack([vehicle.as_array(speed, friction, alpha_w, f, air_density,
+                                        acceleration, onset) for f in factors])
     if roads is None:
         roads = np.zeros((n, 0, 1))
     else:
