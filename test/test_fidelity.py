@@ -109,7 +109,38 @@ def test_not_computed_items_say_why(report):
     rep, _ = report
     table = rep.items[KEYS.index("table61")]
     text = "\n".join(table.lines)
-    assert "With turbulence: **not computed** in this report" in text and "turbulence=True" in text
+    assert "With track irregularity: **not computed** in this report" in text
+
+
+def test_table61_with_turbulence_is_computed_on_the_dynamic_rail_limit_state(report):
+    rep, _ = report
+    table = rep.items[KEYS.index("table61")]
+    for key in ("dyn 16", "dyn turb 16"):
+        assert 0.0 < table.numbers[key] < 1.0
+    assert table.numbers["dyn turb ratio 16"] == pytest.approx(
+        table.numbers["dyn turb 16"] / table.numbers["dyn 16"], rel=1e-12)
+    assert "(--quick: u0 = 16 m/s only)" in "\n".join(table.lines)
+
+
+def test_dynamic_rail_form_is_set_beside_line_sampling(report):
+    # FORM (first order) against line sampling along its own direction on the same dynamic
+    # limit state: they bracket the same small probability within a factor 2 at the quick point
+    rep, _ = report
+    item = rep.items[KEYS.index("rail_form_ls")]
+    form, ls = item.numbers["dyn straight 20 form"], item.numbers["dyn straight 20 ls"]
+    assert 0.0 < ls < 1.0 and 0.5 < form / ls < 2.0
+    assert item.numbers["dyn genuine second points"] in (0, 1)
+    assert abs(math.log(form / ls)) == pytest.approx(
+        item.numbers["dyn worst FORM/LS log ratio"], rel=1e-12)
+
+
+def test_dynamic_height_case_lowers_the_vans_failure_probability(report):
+    # figure 7.18's direction: a lower centre of gravity, the same van otherwise
+    rep, _ = report
+    item = rep.items[KEYS.index("mass_height")]
+    nominal, lower = item.numbers["dyn h 1.000 P_G"], item.numbers["dyn h 0.833 P_G"]
+    assert lower < nominal
+    assert item.numbers["dyn h 0.833 A_c"] >= item.numbers["dyn h 1.000 A_c"]
 
 
 def test_rail_acceleration_is_computed_for_the_three_cases(report):

@@ -674,13 +674,33 @@ def item_mass_height(catalogue, cfg, progress):
                  "(the load added to the sprung mass at the same centre of gravity, an "
                  "estimate):", ""]
     it.lines += _md_table(["mass", "critical gust amplitude (m/s)", "first mode", "P_G"], drows)
+    # dynamic, nominal coefficients: the height of the centre of gravity (figure 7.18)
+    progress("  van dynamic, nominal coefficients, two centre-of-gravity heights")
+    hrows = []
+    h_cg = van.parameters["cg_height"]
+    for label, h in (("nominal", h_cg), (f"lowered x {fmt(k)}", h_cg * k)):
+        params = dict(van.parameters, cg_height=h)
+        model = load_model(dataclasses.replace(van, parameters=params))
+        a_c, mode = critical_amplitude(model, 14.0, 0.9, V60, 0.0, da=cfg.amplitude_step)
+        p = single_gust_probability(a_c, 14.0, z)
+        hrows.append([f"{fmt(h)} m ({label})", it.num(f"dyn h {h:.3f} A_c", a_c), mode,
+                      it.num(f"dyn h {h:.3f} P_G", p)])
+    it.lines += ["", "Dynamic van model, the centre of gravity lowered by the lower van's "
+                 f"height ratio {fmt(lower)} / {fmt(height)} (an estimate: the text gives no "
+                 "heights), the same aerodynamic coefficients, nominal, u0 = 14 m/s, 60 km/h, "
+                 "dry:", ""]
+    it.lines += _md_table(["centre of gravity height", "critical gust amplitude (m/s)",
+                           "first mode", "P_G"], hrows)
     it.summary = ("heavier and lower: safer", f"1e-2 at {rows[0][2]} / {rows[1][2]} / "
-                  f"{rows[2][2]} m/s", f"P_G {drows[0][3]} -> {drows[1][3]} (14 m/s)")
+                  f"{rows[2][2]} m/s", f"P_G {drows[0][3]} -> {drows[1][3]} (mass), "
+                  f"{hrows[0][3]} -> {hrows[1][3]} (centre of gravity; 14 m/s)")
     it.why = ("Directions agree.  The lower van is an illustration (2.5 m against 3.0 m, an "
               "estimate) with loads scaled by the height; the dissertation does not give its "
-              "heights in the text.  The dynamic height case is not computed: the dynamic "
-              "kernels take the coefficient set of the class and scaling its area and lever "
-              "arm consistently (including the yaw and pitch moments) is left out.")
+              "heights in the text.  The dynamic height case lowers the centre of gravity "
+              "only: the dynamic kernels take the coefficient set of the class, and scaling "
+              "its area and lever arms consistently (including the yaw and pitch moments) is "
+              "left out, so the dynamic case shows the mass-distribution part of a lower van, "
+              "not its smaller side area.")
     return it
 
 
@@ -754,13 +774,104 @@ def item_rail_form_ls(catalogue, cfg, figures, progress):
     path = Path(figures) / "rail_form_ls.png"
     save_figure(fig, path)
     it.figures.append(path)
-    it.summary = ("FORM = LS (figures)", f"max |ln(FORM/MC)| {fmt(worst)}", "not computed")
+    dyn = _rail_dynamic_form(it, catalogue, cfg, progress)
+    it.summary = ("FORM = LS (figures)", f"max |ln(FORM/MC)| {fmt(worst)}", dyn)
     it.why = ("The project's rail limit state here is quasi-static and rigid, smooth in its "
               "four inputs, so FORM is expected to agree; it is constant speed (the "
-              "dissertation's figure 6.2 is with acceleration, item rail_accel).  FORM against "
-              "line sampling on the dynamic rail limit state (RailGustLimitState, with the "
-              "gust duration) is not computed in this report.")
+              "dissertation's figure 6.2 is with acceleration: the dynamic table).  On the "
+              "dynamic limit state FORM's error is that of a limit state curving away from "
+              "the design point (the gust amplitude and the coefficient factors multiply); "
+              "line sampling along the FORM direction is the reference there, the builder's "
+              "line sampling (along A, stopped at its cov target) the surfaces' own estimate.")
     return it
+
+
+# cases of FORM on the dynamic rail limit state: label, track case, a_c (m/s^2), u0 (m/s)
+RAIL_DYNAMIC_FORM = (("straight, +1 m/s^2 (figure 6.2)", "straight", 1.0, (16.0, 20.0, 24.0)),
+                     ("curve inner (figure 6.19)", "curve_inner", 0.0, (14.0, 16.0, 18.0)))
+
+
+def _rail_dynamic_form(it, catalogue, cfg, progress):
+    """FORM with a restart against line sampling on ``RailGustLimitState`` (figures 6.2, 6.19).
+
+    Per case and ``u0``: ``form_restarts`` (two design points sought, restart from the mirror
+    image; forward differences of 0.05 in standard space, the simulation being smooth at that
+    scale), the builder's ``estimate_point`` (line sampling along ``A``, cov target of
+    ``cfg.dyn_settings`` without the relaxation below 1e-4) and line sampling with
+    ``cfg.rail_lines`` lines along the FORM direction (all crossings), the reference.  Under
+    ``quick``: the straight case at one ``u0`` with at most 8 FORM iterations.  Returns the
+    summary text.
+    """
+    import warnings
+
+    from cw_ros.reliability.form import form_restarts
+    from cw_ros.surfaces.dynamic import estimate_point
+    from cw_ros.surfaces.limit_state import RailGustLimitState
+    from cw_ros.vehicles.rail_vehicle import RailVehicle
+    coach = RailVehicle.from_vehicle(catalogue["train"])
+    settings = dataclasses.replace(cfg.dyn_settings, relaxed_below=0.0)
+    cases = RAIL_DYNAMIC_FORM[:1] if cfg.quick else RAIL_DYNAMIC_FORM
+    max_iter = 8 if cfg.quick else 25
+    rows, ratios, seconds = [], [], 0
+    for c, (label, track, a_c, u0s) in enumerate(cases):
+        for k, u0 in enumerate(u0s[1:2] if cfg.quick else u0s):
+            ls = RailGustLimitState(coach, u0, V160, 0.0, track, Z0, acceleration=a_c)
+            t0 = time.perf_counter()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)   # reported in the table
+                f = form_restarts(ls, ls.variables, fd_step=0.05, max_iter=max_iter,
+                                  tol_g=1e-3, tol_u=1e-3)
+            first = f.points[0]
+            second = f.points[1] if len(f.points) > 1 else None
+            seconds += int(second is not None and f.genuine[1])
+            rec = estimate_point(ls, np.random.default_rng(np.random.SeedSequence(
+                [cfg.seed, 67, c, k])), settings)
+            ref = line_sampling(ls, ls.variables, cfg.rail_lines, np.random.default_rng(
+                np.random.SeedSequence([cfg.seed, 68, c, k])), direction=first.alpha,
+                roots="all", n_grid=9)
+            tag = f"dyn {track} {u0:g}"
+            if ref.pf > 0.0 and f.pf > 0.0:
+                ratios.append(f.pf / ref.pf)
+            x = first.design_point_x
+            rows.append([label, fmt(u0), it.num(f"{tag} beta1", first.beta)
+                         + ("" if first.converged else " (not converged)"),
+                         f"A {fmt(float(x[0]))}, T {fmt(float(x[1]))}",
+                         "none" if second is None else
+                         (f"{it.num(f'{tag} beta2', second.beta)} "
+                          + ("genuine" if f.genuine[1] else "not converged"
+                             if not second.converged else "inside a bulge")),
+                         it.num(f"{tag} form", f.pf),
+                         f"{it.num(f'{tag} builder', rec['pf'])} (cov "
+                         f"{it.num(f'{tag} builder cov', rec['cov'])})",
+                         f"{it.num(f'{tag} ls', ref.pf)} [{it.num(f'{tag} ls lo', ref.ci[0])}, "
+                         f"{it.num(f'{tag} ls hi', ref.ci[1])}]",
+                         it.num(f"{tag} calls", int(f.n_calls))])
+            if progress is not None:
+                progress(f"    rail dynamic FORM {track} u0 {u0:g}: FORM {f.pf:.3g}, LS "
+                         f"{ref.pf:.3g}, builder {rec['pf']:.3g} "
+                         f"({time.perf_counter() - t0:.0f} s)")
+    it.lines += ["", "Dynamic rail limit state (RailGustLimitState: the multibody coach, eq. "
+                 "5.5, 1-cos gust with A and T, three coefficient factors; 160 km/h at the "
+                 "gust's onset): FORM with a restart from the mirror image of the first design "
+                 "point on the deflated limit state (cw_ros.reliability.form.form_restarts; "
+                 f"at most {max_iter} iterations each), the union of the genuine points; the "
+                 "builder's line sampling (estimate_point, cov target "
+                 f"{settings.target_cov:g}, at most {settings.max_lines} lines); line sampling "
+                 f"along the FORM direction ({cfg.rail_lines} lines, all crossings, 95 % "
+                 "interval) as the reference"
+                 + (" (--quick: one case, one u0)" if cfg.quick else "") + ":", ""]
+    it.lines += _md_table(["case", "u0 (m/s)", "beta 1st", "1st design point", "2nd (restart)",
+                           "FORM P_G", "builder LS", "LS along FORM [95 %]", "FORM calls"],
+                          rows)
+    worst = max(abs(math.log(r)) for r in ratios) if ratios else math.nan
+    it.numbers["dyn worst FORM/LS log ratio"] = worst
+    it.lines += ["", f"Largest |ln(FORM / LS along FORM)| on the dynamic limit state: "
+                 f"{fmt(worst)}.  Genuine second design points found by the restart: "
+                 f"{it.num('dyn genuine second points', seconds)} of {len(rows)} (a restart "
+                 "that ends on the first point's bulge found none from the mirror image; the "
+                 "rail limit state has one mode, eq. 5.5, so a second point would be a second "
+                 "branch of it)."]
+    return f"max |ln(FORM/LS)| {fmt(worst)}"
 
 
 def item_rail_accel(catalogue, cfg, progress=None):
@@ -873,7 +984,7 @@ def item_table61(catalogue, cfg, progress):
         implied = u0 + ls.sigma * float(normalised_amplitude().isf(TABLE61_PF[k]))
         rows.append([fmt(u0), f"{TABLE61_PF[k]:.2e}", it.num(f"rigid {u0:g}", mc),
                      it.num(f"flex {u0:g}", p_flex), it.num(f"implied {u0:g}", implied),
-                     f"{TABLE61_TURB[k]:.2e}", "not computed"])
+                     f"{TABLE61_TURB[k]:.2e}"])
     it.lines.append(f"Project: rigid quasi-static model with coefficient scatter (conditional MC, "
                     f"{cfg.rail_mc_samples} samples, one seed for all u0) and the multibody "
                     f"coach's static equilibrium with nominal coefficients (critical total wind "
@@ -881,8 +992,8 @@ def item_table61(catalogue, cfg, progress):
                     "included), gust amplitude half-normal (eq. 2.74-2.76) at 4.6 m:")
     it.lines.append("")
     it.lines += _md_table(["u0 (m/s)", "table 6.1 P_f", "rigid + scatter", "flexible nominal",
-                           "critical total wind implied by P_f (m/s)", "table 6.1 P_f,turb",
-                           "project with turbulence"], rows)
+                           "critical total wind implied by P_f (m/s)", "table 6.1 P_f,turb"],
+                          rows)
     spread = [it.numbers[f"implied {u:g}"] for u in TABLE61_U0]
     it.lines += ["", "The implied column inverts table 6.1's P_f under the project's amplitude "
                  "model (P = 2 Phi(-(u_c - u0) / sigma_u'), eq. 2.74-2.76 at 4.6 m): one coach "
@@ -891,21 +1002,72 @@ def item_table61(catalogue, cfg, progress):
                  "rises more slowly with u0 than any single-critical-wind model with this "
                  "sigma_u' can: the dissertation's scatter (gust amplitude, its coefficient "
                  "distributions) must be wider than the project's."]
-    it.lines += ["", "With turbulence: **not computed** in this report: the constrained stochastic "
-                 "gust on NONAR turbulence (eq. 2.59-2.64) is an option of the dynamic limit "
-                 "states (turbulence=True, crosswind surfaces build --turbulence), simulated "
-                 "in full with one variable per wind sample, and its cost was not budgeted "
-                 "here.  With "
-                 "track irregularity: bench/compare_rail_table61.py estimates it on six track "
-                 "samples (too slow for this report)."]
+    turb = _table61_turbulence(it, catalogue, cfg, progress)
+    it.lines += ["", "With track irregularity: **not computed** in this report: "
+                 "bench/compare_rail_table61.py estimates it on six track samples (too slow "
+                 "for this report)."]
     it.summary = ("P_f 2.55e-3 at 16 m/s", f"{rows[2][2]} (rigid), {rows[2][3]} (flexible) "
-                  "at 16 m/s", "turbulence not computed")
+                  "at 16 m/s", turb)
     it.why = ("The dissertation's coach (its multibody model in Adams, line 2481) is not "
               "reproduced exactly: the project's train coefficients are estimates and its "
               "multibody coach is a reduced model in the lateral-vertical-roll plane (body and "
               "one lumped running gear, cw_ros.vehicles.rail_vehicle); both the rigid and the "
               "flexible model use the quasi-steady load at the gust's peak, i.e. a long gust.")
     return it
+
+
+def _table61_turbulence(it, catalogue, cfg, progress):
+    """Table 6.1's case on the dynamic rail limit state without and with turbulence.
+
+    ``RailGustLimitState`` on ``curve_inner`` at 160 km/h: the 1-cos gust (A, T, three
+    coefficient factors) and the constrained gust on NONAR turbulence (``turbulence=True``:
+    A, the factors and one standard normal per wind sample), each by ``estimate_point`` with
+    ``cfg.dyn_settings`` without the relaxation below 1e-4.  Under ``quick``: u0 = 16 m/s
+    only.  Returns the summary text.
+    """
+    from cw_ros.surfaces.dynamic import estimate_point
+    from cw_ros.surfaces.limit_state import RailGustLimitState
+    from cw_ros.vehicles.rail_vehicle import RailVehicle
+    coach = RailVehicle.from_vehicle(catalogue["train"])
+    settings = dataclasses.replace(cfg.dyn_settings, relaxed_below=0.0)
+    u0s = (16.0,) if cfg.quick else TABLE61_U0
+    rows = []
+    for u0 in u0s:
+        k = TABLE61_U0.index(u0)
+        ps = {}
+        for turbulence in (False, True):
+            ls = RailGustLimitState(coach, u0, V160, 0.0, "curve_inner", Z0,
+                                    turbulence=turbulence)
+            t0 = time.perf_counter()
+            rec = estimate_point(ls, np.random.default_rng(np.random.SeedSequence(
+                [cfg.seed, 69, k, int(turbulence)])), settings)
+            ps[turbulence] = rec
+            if progress is not None:
+                progress(f"    table 6.1 dynamic u0 {u0:g}, turbulence {turbulence}: P_G "
+                         f"{rec['pf']:.3g} (cov {rec['cov']}, {rec['method']}, "
+                         f"{rec['n_calls']} calls, {time.perf_counter() - t0:.0f} s)")
+        p0, p1 = ps[False]["pf"], ps[True]["pf"]
+        ratio = p1 / p0 if p0 > 0.0 else math.nan
+        rows.append([fmt(u0), f"{TABLE61_PF[k]:.2e}", f"{TABLE61_TURB[k]:.2e}",
+                     fmt(TABLE61_TURB[k] / TABLE61_PF[k]),
+                     f"{it.num(f'dyn {u0:g}', p0)} "
+                     f"(cov {it.num(f'dyn {u0:g} cov', ps[False]['cov'])})",
+                     f"{it.num(f'dyn turb {u0:g}', p1)} (cov "
+                     f"{it.num(f'dyn turb {u0:g} cov', ps[True]['cov'])}, "
+                     f"{ps[True]['method']})",
+                     it.num(f"dyn turb ratio {u0:g}", ratio)])
+    it.lines += ["", "With turbulence, dynamic rail limit state (RailGustLimitState, curve "
+                 "inner, 160 km/h; estimate_point with cov target "
+                 f"{settings.target_cov:g}, at most {settings.max_lines} lines, no relaxation): "
+                 "the 1-cos gust against the constrained gust on NONAR turbulence (eq. 2.50-2.55, "
+                 "2.59; one standard normal per wind sample)"
+                 + (" (--quick: u0 = 16 m/s only)" if cfg.quick else "") + ":", ""]
+    it.lines += _md_table(["u0 (m/s)", "table 6.1 P_f", "table 6.1 P_f,turb",
+                           "dissertation ratio", "project 1-cos gust", "project turbulence",
+                           "project ratio"], rows)
+    r16 = it.numbers.get("dyn turb ratio 16", math.nan)
+    return (f"turbulence / 1-cos {fmt(r16)} at 16 m/s (dissertation "
+            f"{fmt(TABLE61_TURB[2] / TABLE61_PF[2])})")
 
 
 def item_morris(catalogue, cfg, progress):
