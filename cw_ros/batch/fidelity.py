@@ -700,7 +700,11 @@ def item_mass_height(catalogue, cfg, progress):
               "only: the dynamic kernels take the coefficient set of the class, and scaling "
               "its area and lever arms consistently (including the yaw and pitch moments) is "
               "left out, so the dynamic case shows the mass-distribution part of a lower van, "
-              "not its smaller side area.")
+              "not its smaller side area.  That part is small: the aerodynamic rolling moment "
+              "is about the road-level axis (cw_ros.aero.coefficients), so the height of the "
+              "centre of gravity enters only through the roll compliance (m_s g h phi) and the "
+              "lateral inertia; figure 7.18's lower van differs mainly in its shape, i.e. in "
+              "its coefficients.")
     return it
 
 
@@ -1021,15 +1025,17 @@ def _table61_turbulence(it, catalogue, cfg, progress):
 
     ``RailGustLimitState`` on ``curve_inner`` at 160 km/h: the 1-cos gust (A, T, three
     coefficient factors) and the constrained gust on NONAR turbulence (``turbulence=True``:
-    A, the factors and one standard normal per wind sample), each by ``estimate_point`` with
-    ``cfg.dyn_settings`` without the relaxation below 1e-4.  Under ``quick``: u0 = 16 m/s
-    only.  Returns the summary text.
+    A, the factors and one standard normal per wind sample), both by subset simulation with
+    ``cfg.dyn_settings.subset_samples`` per level (the same estimator for both; line sampling
+    along ``A`` missed the failure domain in the 285 dimensions with turbulence at 12-14 m/s,
+    P_G 0 and 3e-14 against 4e-8 and 6e-6 without).  Under ``quick``: u0 = 16 m/s only.
+    Returns the summary text.
     """
-    from cw_ros.surfaces.dynamic import estimate_point
+    from cw_ros.reliability.subset_simulation import subset_simulation
     from cw_ros.surfaces.limit_state import RailGustLimitState
     from cw_ros.vehicles.rail_vehicle import RailVehicle
     coach = RailVehicle.from_vehicle(catalogue["train"])
-    settings = dataclasses.replace(cfg.dyn_settings, relaxed_below=0.0)
+    n_level = cfg.dyn_settings.subset_samples
     u0s = (16.0,) if cfg.quick else TABLE61_U0
     rows = []
     for u0 in u0s:
@@ -1039,13 +1045,14 @@ def _table61_turbulence(it, catalogue, cfg, progress):
             ls = RailGustLimitState(coach, u0, V160, 0.0, "curve_inner", Z0,
                                     turbulence=turbulence)
             t0 = time.perf_counter()
-            rec = estimate_point(ls, np.random.default_rng(np.random.SeedSequence(
-                [cfg.seed, 69, k, int(turbulence)])), settings)
+            r = subset_simulation(ls, ls.variables, n_level, np.random.default_rng(
+                np.random.SeedSequence([cfg.seed, 69, k, int(turbulence)])))
+            rec = {"pf": r.pf, "cov": r.cov, "method": r.method, "n_calls": r.n_calls}
             ps[turbulence] = rec
             if progress is not None:
                 progress(f"    table 6.1 dynamic u0 {u0:g}, turbulence {turbulence}: P_G "
-                         f"{rec['pf']:.3g} (cov {rec['cov']}, {rec['method']}, "
-                         f"{rec['n_calls']} calls, {time.perf_counter() - t0:.0f} s)")
+                         f"{rec['pf']:.3g} (cov {rec['cov']:.3g}, {rec['n_calls']} calls, "
+                         f"{time.perf_counter() - t0:.0f} s)")
         p0, p1 = ps[False]["pf"], ps[True]["pf"]
         ratio = p1 / p0 if p0 > 0.0 else math.nan
         rows.append([fmt(u0), f"{TABLE61_PF[k]:.2e}", f"{TABLE61_TURB[k]:.2e}",
@@ -1053,12 +1060,10 @@ def _table61_turbulence(it, catalogue, cfg, progress):
                      f"{it.num(f'dyn {u0:g}', p0)} "
                      f"(cov {it.num(f'dyn {u0:g} cov', ps[False]['cov'])})",
                      f"{it.num(f'dyn turb {u0:g}', p1)} (cov "
-                     f"{it.num(f'dyn turb {u0:g} cov', ps[True]['cov'])}, "
-                     f"{ps[True]['method']})",
+                     f"{it.num(f'dyn turb {u0:g} cov', ps[True]['cov'])})",
                      it.num(f"dyn turb ratio {u0:g}", ratio)])
     it.lines += ["", "With turbulence, dynamic rail limit state (RailGustLimitState, curve "
-                 "inner, 160 km/h; estimate_point with cov target "
-                 f"{settings.target_cov:g}, at most {settings.max_lines} lines, no relaxation): "
+                 f"inner, 160 km/h; subset simulation, {n_level} samples per level, p0 = 0.1): "
                  "the 1-cos gust against the constrained gust on NONAR turbulence (eq. 2.50-2.55, "
                  "2.59; one standard normal per wind sample)"
                  + (" (--quick: u0 = 16 m/s only)" if cfg.quick else "") + ":", ""]
