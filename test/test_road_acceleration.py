@@ -172,6 +172,7 @@ def test_car_failure_probability_acceleration_over_constant_over_braking(catalog
     assert pf[1.0] > pf[0.0] > pf[-1.0] > 0.0, pf
 
 
+@pytest.mark.slow
 def test_road_surface_build_takes_an_acceleration(catalogue, tmp_path):
     # Settings.acceleration is no longer rail only: a one-point build of the car records it
     settings = dynamic.Settings(lines=3, max_lines=3, target_cov=0.99, check_points=2,
