@@ -30,7 +30,8 @@ Configurations: ``bringup`` (both nodes in one process, statistics handed over d
 the baseline a user would otherwise choose, ``wind_stats`` and ``wind_warning`` as two
 processes over DDS.
 
-.venv/bin/python bench/bench_nodes.py [SECONDS]   (workspace sourced; default 120 s each)
+.venv/bin/python bench/bench_nodes.py [SECONDS] [--bringup-only]   (workspace sourced; default
+120 s each; ``--bringup-only``: the bringup configuration alone, for quick before/after runs)
 The machine's load matters (``uptime`` is printed): on a shared machine say so with the figures.
 """
 
@@ -187,6 +188,8 @@ def main():
                   for exe in ("wind_stats", "wind_warning")]))
     print(f"uptime: {subprocess.run(['uptime'], capture_output=True, text=True).stdout.strip()}"
           f"  ({os.cpu_count()} cores)")
+    if "--bringup-only" in sys.argv:
+        configurations = configurations[:1]
     for label, launch in configurations:
         print(f"== {label}", flush=True)
         run(tmp, launch(), seconds)

@@ -4,7 +4,8 @@
 parameter file with a ``wind_stats:`` and a ``wind_warning:`` section (default: the shipped
 ``config/bringup.yaml``).  ``launch`` is not on PyPI; users with a full ROS 2 installation can
 use ``launch/cw_ros.launch.py`` instead, which starts the same two nodes with the same file.
-Both nodes share one single-threaded executor (``cw_ros.nodes.common.spin_nodes``), and
+Both nodes share one executor thread (``cw_ros.nodes.common.spin_nodes``: rclpy's
+``EventsExecutor`` on real time, the single-threaded one under ``use_sim_time``), and
 ``wind_warning`` takes the statistics ``wind_stats`` publishes directly, in the same callback,
 instead of through DDS and the executor's queue (the topic is still published): a decision is
 made as soon as its statistics exist, whatever else the executor has queued.
@@ -60,7 +61,8 @@ def main(args=None):
 
     # the file first, so that the user's own --ros-args -p NAME:=VALUE override it
     return spin_nodes([stats, warning],
-                      [args[0], "--ros-args", "--params-file", params, *user_ros_args])
+                      [args[0], "--ros-args", "--params-file", params, *user_ros_args],
+                      events=True)
 
 
 if __name__ == "__main__":

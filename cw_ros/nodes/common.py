@@ -138,16 +138,18 @@ def fill_rclpy(msg, values):
     return msg
 
 
-def spin_node(factory, args=None):
+def spin_node(factory, args=None, events=False):
     """``main()`` body of a node: init, build, spin, clean shutdown; return an exit status."""
-    return spin_nodes([factory], args)
+    return spin_nodes([factory], args, events)
 
 
-def spin_nodes(factories, args=None):
+def spin_nodes(factories, args=None, events=False):
     """Init rclpy with ``args``, build the nodes in order, spin them on one executor.
 
     One single-threaded executor: rclpy's multi-threaded one was measured to fall behind at a
-    few hundred samples per second (its dispatch overhead).  A configuration error raised while
+    few hundred samples per second (its dispatch overhead).  With ``events`` (the live chain:
+    ``wind_stats``, ``wind_warning``, ``bringup``) and real time, that executor is rclpy's
+    ``EventsExecutor`` (:func:`make_executor`).  A configuration error raised while
     building a node (bad site file, bad surface file, bad parameter) stops the process with the
     message and status 2; the nodes already built are destroyed cleanly.  A lifecycle node
     (``cw_ros.nodes.lifecycle``) is started once built, in order: with ``autostart`` it is
@@ -161,10 +163,14 @@ def spin_nodes(factories, args=None):
             nodes.append(factory())
             if hasattr(nodes[-1], "start"):
                 nodes[-1].start()
-        executor = SingleThreadedExecutor()
+        executor = make_executor(nodes, events)
         for node in nodes:
             executor.add_node(node)
-        executor.spin()
+        if isinstance(executor, SingleThreadedExecutor):
+            executor.spin()
+        else:   # the EventsExecutor's spin() never dispatches (rclpy 9.1.2); spin_once does
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.5)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except StartupError as exc:
@@ -180,6 +186,27 @@ def spin_nodes(factories, args=None):
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def make_executor(nodes, events=True):
+    """The executor of a process: rclpy's ``EventsExecutor`` for the live chain, else single.
+
+    rclpy's ``SingleThreadedExecutor`` rebuilds its wait set in Python on every wake-up (every
+    subscription, timer, service and event handler of the process: in ``bringup`` 22
+    subscriptions, 3 timers, 24 services and 76 QoS event handlers) and wraps every message in
+    a task; at 1000 samples/s that was about 2/3 of the chain's CPU (py-spy during
+    ``bench/bench_nodes.py``).  The ``EventsExecutor`` (``rclpy.experimental``, C++) is driven
+    by the middleware's per-message events instead.  It is taken only where it was checked to
+    decide as before: with ``events``, all nodes on real time (under ``use_sim_time`` it failed
+    ``test_nodes.py``'s storm test, not investigated further, so replays keep the
+    single-threaded executor), unless the environment says ``CW_ROS_EXECUTOR=single``.  It
+    ignores callback groups; these nodes use the default group on one thread anyway.
+    """
+    sim_time = any(n.get_parameter("use_sim_time").value for n in nodes)
+    if events and not sim_time and os.environ.get("CW_ROS_EXECUTOR", "events") != "single":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    return SingleThreadedExecutor()
 
 
 def short_message(exc, limit=2000):

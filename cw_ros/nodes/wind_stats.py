@@ -229,7 +229,7 @@ class WindStatsNode(ManagedNode):
 
 def main(args=None):
     """Run ``wind_stats``."""
-    return spin_node(WindStatsNode, args)
+    return spin_node(WindStatsNode, args, events=True)
 
 
 if __name__ == "__main__":

@@ -262,7 +262,7 @@ class WindWarningNode(ManagedNode):
 
 def main(args=None):
     """Run ``wind_warning``."""
-    return spin_node(WindWarningNode, args)
+    return spin_node(WindWarningNode, args, events=True)
 
 
 if __name__ == "__main__":
