@@ -166,6 +166,8 @@ def spin_nodes(factories, args=None, events=False):
         executor = make_executor(nodes, events)
         for node in nodes:
             executor.add_node(node)
+        if events and nodes:
+            nodes[0].get_logger().info(f"executor: {type(executor).__name__}")
         if isinstance(executor, SingleThreadedExecutor):
             executor.spin()
         else:   # the EventsExecutor's spin() never dispatches (rclpy 9.1.2); spin_once does
