@@ -50,6 +50,7 @@ def offline(site_file, samples):
 
 def test_real_time_bringup_spins_on_the_events_executor_and_decides_as_offline(tmp_path):
     from cw_msgs.msg import WindSample, WindStatistics, WindWarning
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     site = write_site(tmp_path / "site.yaml", hold_time=0.0,
                       extra={"fail_safe_recovery": 0.0})
@@ -60,7 +61,8 @@ def test_real_time_bringup_spins_on_the_events_executor_and_decides_as_offline(t
     reliable = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
     sent, bad = [], 0
     with RosPeer("executor_driver") as peer:
-        warnings, statistics = [], []
+        warnings, statistics, diagnostics = [], [], []
+        peer.node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 100)
         pub = peer.node.create_publisher(WindSample, "/t/wind", reliable)
         peer.node.create_subscription(WindWarning, "wind_warning", warnings.append, reliable)
         peer.node.create_subscription(WindStatistics, "wind_statistics", statistics.append,
@@ -84,11 +86,16 @@ def test_real_time_bringup_spins_on_the_events_executor_and_decides_as_offline(t
             peer.spin_until(lambda: False, max(0.0, start_time + (k + 1) / RATE - time.time()),
                             step=0.005)
         peer.spin_until(lambda: statistics and statistics[-1].rejected_count >= bad, 10)
-        peer.spin_for(1.0)
+        peer.spin_for(2.5)       # a diagnostics period (1 s) after the last sample
     _, err = stop(proc)
     assert "executor: EventsExecutor" in err, err[-3000:]
     expected, rejected = offline(site, sent)
     assert rejected == bad == statistics[-1].rejected_count
+    # the timers run too: diagnostics (1 s) count every sample, heartbeats (1 s) repeat
+    status = [st for d in diagnostics for st in d.status if st.name == "wind_stats: mast"][-1]
+    values = {kv.key: kv.value for kv in status.values}
+    assert values["rejected"] == str(bad) and values["accepted_samples"] == str(len(sent) - bad)
+    assert sum(w.header.stamp.nanosec not in (0, 500_000_000) for w in warnings) >= 10
     on_boundary = [w for w in warnings
                    if w.header.stamp.nanosec in (0, 500_000_000)
                    and (w.header.stamp.sec, w.header.stamp.nanosec) in expected]
