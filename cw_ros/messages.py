@@ -116,8 +116,13 @@ def as_received(snapshot, time):
 def snapshot_from_statistics(msg, snapshot_type):
     """Rebuild a snapshot of ``snapshot_type`` from a received ``cw_msgs/WindStatistics``.
 
-    The values are the float32 values that crossed the wire, ``stamp`` the header stamp: the
-    same object :func:`as_received` makes on the batch side.
+    The values are the float32 values that cross the wire, ``stamp`` the header stamp: the
+    same object :func:`as_received` makes on the batch side.  Float fields are rounded to
+    float32 here too: a message handed over in-process (``bringup``) never crossed the wire,
+    and rclpy's float32 setters keep the float64 value they were given (for a received message
+    the rounding changes nothing).
     """
-    values = {field: getattr(msg, field) for field in STATISTICS_FIELDS}
+    values = {field: (getattr(msg, field) if field in _INTEGERS
+                      else float(np.float32(getattr(msg, field))))
+              for field in STATISTICS_FIELDS}
     return snapshot_type(stamp=stamp_seconds(msg.header.stamp), **values)

@@ -202,3 +202,29 @@ def test_wire_field_lists_of_the_bottom_module_match_the_spec_and_the_snapshot()
     levels = {f"LEVEL_{n}": i for i, n in enumerate(messages.LEVEL_NAMES)}
     assert levels == CONSTANTS["VehicleWarning"]
     assert (messages.NONE, messages.ADVISORY, messages.RESTRICTED, messages.CLOSED) == (0, 1, 2, 3)
+
+
+def test_statistics_handed_over_in_process_decide_on_the_wire_values(ros_workspace):
+    """bringup hands wind_stats' message object to wind_warning without the DDS hop; rclpy's
+    float32 setters keep the float64 given, so without rounding bringup would decide on other
+    numbers than two processes and ``analyze``.  Both halves must give ``as_received``'s."""
+    import dataclasses
+    import math
+
+    from cw_msgs.msg import WindStatistics
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from cw_ros.messages import as_received, snapshot_from_statistics, statistics_fields
+    from cw_ros.nodes.common import fill_rclpy
+    from cw_ros.wind.statistics import WindSnapshot
+    snapshot = WindSnapshot(0, 600.0, 600, 2, 0.1, 1.3, 0.13, 17.123456789, 1.7, 4.1,
+                            0.7, 2.1, 11.1, 0.3, 1.6, 2.2, 1000.25)
+    msg = fill_rclpy(WindStatistics(), statistics_fields("s", "a", snapshot, 1000.25))
+    assert msg.mean_speed == 0.1      # the setter did not round: the reason for this test
+    local = snapshot_from_statistics(msg, WindSnapshot)
+    wire = snapshot_from_statistics(deserialize_message(serialize_message(msg),
+                                                        WindStatistics), WindSnapshot)
+    batch = as_received(snapshot, 1000.25)
+    for field in dataclasses.fields(WindSnapshot):
+        a, b, c = (getattr(x, field.name) for x in (local, wire, batch))
+        assert (a == b == c) or all(math.isnan(v) for v in (a, b, c)), field.name
