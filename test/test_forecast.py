@@ -59,35 +59,45 @@ def _wyoming_forecaster(settings):
 
 
 def test_one_step_rise_probability_equals_the_closed_form():
-    """With one grid step the rise is one Gaussian step: P = 1 - Phi((ln r - m) / sd), with
-    m the fitted one-step mean and sd^2 = s^2 + x' Cov(a) x (innovation plus the coefficients'
-    sampling spread).  Reference: scipy.stats.norm; tolerance four Monte Carlo errors."""
+    """With one grid step the rise is one step of the posterior predictive of a linear
+    regression under the flat prior p(a, s^2) ~ 1/s^2: Student's t with the fit's residual
+    degrees of freedom, centre m (the fitted one-step mean) and scale^2 = s^2 + x' Cov(a) x
+    (innovation plus the coefficients' sampling spread; Gelman et al., Bayesian data analysis,
+    3rd ed., section 14.2), so P = 1 - T_dof((ln r - m) / scale).  Reference: scipy.stats.t;
+    tolerance four Monte Carlo errors.  A short history (40 rows, 38 degrees of freedom) so
+    that t and normal differ in the tail."""
     # calibration=(): the raw Monte Carlo probability is what the closed form gives (the
     # recalibration on top is checked by its own test below)
     settings = ForecastSettings(period=600.0, step=600.0, horizons=(600.0,), max_horizon=600.0,
-                                history=600.0 * 400, min_points=30, n_paths=20000, seed=3,
+                                history=600.0 * 42, min_points=30, n_paths=40000, seed=3,
                                 calibration=())
     f = _wyoming_forecaster(settings)
     rng = np.random.default_rng(11)
-    y, dy = math.log(11.0), [0.0, 0.0]
+    dy = [0.0, 0.0]
     for k in range(200):
-        d = 0.4 * dy[-1] + 0.1 * dy[-2] + 0.05 * rng.standard_normal()
-        dy.append(d)
-        y += d
+        dy.append(0.4 * dy[-1] + 0.1 * dy[-2] + 0.05 * rng.standard_normal())
+    # the last mean 0.06 below the threshold in ln u (about one innovation): the tail
+    # where Student's t and the normal differ by several Monte Carlo errors
+    y = np.cumsum(dy[2:])
+    y += math.log(13.4) - 0.06 - y[-1]
+    for k in range(200):
         for a in ("pier4_mast", "abutment_west"):
-            f.add_statistics(a, snapshot(k * 600.0, math.exp(y)))
+            f.add_statistics(a, snapshot(k * 600.0, math.exp(y[k])))
     for c in f.site.class_names:
         f.set_level(c, 0)
     forecast = f.forecast(199 * 600.0)
-    grid = np.array([f._series["pier4_mast"].bins[k][0] for k in range(200)])
+    grid = np.array([f._series["pier4_mast"].bins[k][0] for k in range(199 - 42, 200)])
     model = ARModel.fit(grid, 2, 30)
+    assert model.dof == 38
     x = model.last[1]
     mean = grid[-1] + model.coefficients @ x
-    sd = math.sqrt(model.sigma ** 2 + x @ model.covariance @ x)
-    exact = 1 - stats.norm.cdf((math.log(13.4) - mean) / sd)   # wyoming ADVISORY > 13.4 m/s
+    scale = math.sqrt(model.sigma ** 2 + x @ model.covariance @ x)
+    threshold = (math.log(13.4) - mean) / scale            # wyoming ADVISORY > 13.4 m/s
+    exact = 1 - stats.t.cdf(threshold, model.dof)
+    normal = 1 - stats.norm.cdf(threshold)
     p = forecast.classes[0].rise_probability[0]
-    assert abs(p - exact) < 4 * math.sqrt(exact * (1 - exact) / settings.n_paths) + 1e-9, \
-        (p, exact)
+    tolerance = 4 * math.sqrt(exact * (1 - exact) / settings.n_paths) + 1e-9
+    assert abs(p - exact) < tolerance, (p, exact, normal)
 
 
 def test_lifting_needs_the_hold_time_below_the_level():
@@ -163,6 +173,34 @@ def test_brier_scores_and_skills_follow_their_formulas():
 def test_wilson_interval_equals_scipy(k, n):
     ci = stats.binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
     assert wilson(k, n) == pytest.approx((ci.low, ci.high), abs=1e-6)
+
+
+def test_pit_of_a_correctly_specified_model_is_flat():
+    """The PIT diagnostic on a series that is what the model assumes (ARIMA(2,1,0) of ln u0,
+    the wyoming scheme's fixed reach): the fraction of PIT values in each fifth of [0, 1] is
+    0.2 (reference: the PIT of a correct predictive distribution is uniform, Dawid 1984),
+    here within +-0.1 (about 300 forecasts at each horizon, neighbours correlated where their
+    horizons overlap)."""
+    import types
+
+    from cw_ros.batch.forecast import pit
+    settings = ForecastSettings(period=1200.0, n_paths=200, min_points=30, seed=5)
+    site = dataclasses.replace(load_site(SITE), policy="wyoming")
+    rng = np.random.default_rng(21)
+    y, dy, statistics = math.log(12.0), [0.0, 0.0], []
+    for k in range(6000):
+        d = 0.5 * dy[-1] + 0.2 * dy[-2] + 0.004 * rng.standard_normal()
+        dy.append(d)
+        y += d
+        statistics.append(("pier4_mast", snapshot(k * 60.0, math.exp(y))))
+    result = types.SimpleNamespace(policies=("wyoming",), states={"wyoming": {
+        c: [(0.0, 0, False)] for c in site.class_names}})
+    values = pit(site, result, statistics, settings=settings, surfaces={})
+    for h, v in values.items():
+        assert len(v) > 250, (h, len(v))
+        for j in (0, 1):
+            hist = np.histogram(v[:, j], bins=5, range=(0.0, 1.0))[0] / len(v)
+            assert np.all(np.abs(hist - 0.2) <= 0.1), (h, j, hist)
 
 
 # ----------------------------------------------------------------------------- must show

@@ -23,6 +23,12 @@ forecasts equal the live node's on a replay of the same bag (tested across proce
 - **Lead time** of each rise at ``t_r``: ``t_r - T`` for the earliest forecast time ``T``
   since the previous change of the class's level from which on every forecast gave
   ``P(rise within 60 min) >= 0.5``; 0 when none did.
+- **PIT** (probability integral transform, Dawid 1984; Gneiting, Balabdaoui & Raftery 2007,
+  J. R. Stat. Soc. B 69:243-268) of the modelled quantity itself, the margin
+  ``ln u0 - ln u_reach`` to the next level at each anemometer: the fraction of the forecast's
+  paths below the margin the grid later held at ``T + h``, and the same for the maximum over
+  ``(T, T + h]`` (what a rise depends on).  A model whose predictive distribution is right
+  gives a flat histogram; a U shape means too narrow, a hump too wide, a slope a bias.
 - **Lifting time error**: for each forecast at a level above NONE whose level was lifted later
   in the record, the predicted median minus the actual time until the lift.
 """
@@ -34,7 +40,7 @@ import pathlib
 import numpy as np
 
 from cw_ros.bags.reader import read_messages
-from cw_ros.messages import snapshot_from_statistics
+from cw_ros.messages import CLOSED, snapshot_from_statistics
 from cw_ros.warning.forecast import ForecastScheduler, ForecastSettings, WarningForecaster
 from cw_ros.warning.site import load_site, load_site_surfaces
 from cw_ros.wind.statistics import WindSnapshot
@@ -69,7 +75,11 @@ def forecasts_from_analysis(site, result, statistics, policy=None,
     if surfaces is None:
         surfaces = load_site_surfaces(site, missing_ok=True)
     forecaster = WarningForecaster(site, surfaces, policy=policy, settings=settings)
-    scheduler = ForecastScheduler(forecaster)
+    return _feed(ForecastScheduler(forecaster), result, statistics, policy)
+
+
+def _feed(scheduler, result, statistics, policy):
+    """Feed the statistics and levels of an analysis to ``scheduler``; its forecasts."""
     for anemometer_id, snapshot in statistics:
         scheduler.on_statistics(anemometer_id, snapshot)
     changes = sorted((t, i, c, level) for c, states in result.states[policy].items()
@@ -156,6 +166,64 @@ def pairs(forecasts, result, policy=None, end=None):
                 rose = any(f.time < t <= f.time + h and lv > level for t, lv, _ in states)
                 out.setdefault(h, []).append((p, float(rose)))
     return {h: np.array(v) for h, v in out.items()}
+
+
+def pit(site, result, statistics, policy=None, settings=ForecastSettings(), surfaces=None):
+    """PIT values of the forecast margin to the next level: ``{horizon: array (n, 2)}``.
+
+    Columns: the value at ``T + h`` and the maximum over ``(T, T + h]``; one row per forecast,
+    class below CLOSED and anemometer with a model and a margin known on the whole horizon
+    (module docstring).
+
+    The forecasts are made as :func:`forecasts_from_analysis` makes them (same scheduler,
+    same draws); the realised margins come from a second forecaster fed with the whole record.
+    """
+    policy = result.policies[0] if policy is None else policy
+    if surfaces is None:
+        surfaces = load_site_surfaces(site, missing_ok=True)
+    span = max((float(s.stamp) for _, s in statistics), default=0.0) - min(
+        (float(s.stamp) for _, s in statistics), default=0.0)
+    realised = WarningForecaster(site, surfaces, policy=policy, settings=dataclasses.replace(
+        settings, history=max(settings.history, span + 2 * settings.step)))
+    for anemometer_id, snapshot in statistics:
+        realised.add_statistics(anemometer_id, snapshot)
+    steps = [int(round(h / settings.step)) for h in settings.horizons]
+    out = {h: [] for h in settings.horizons}
+
+    class Recording(WarningForecaster):
+        def forecast(self, now):
+            made = super().forecast(now)
+            k_now = math.floor(now / settings.step)
+            for c in self.site.classes:
+                level = self._levels[c.name]
+                if level >= CLOSED:
+                    continue
+                for a, _ in self._valid(now):
+                    z = self.margin_paths(a.id, c.name, level + 1, now)
+                    if z is None:
+                        continue
+                    for h, n in zip(settings.horizons, steps):
+                        real = np.array([realised.grid_margin(a.id, c.name, level + 1, k)
+                                         for k in range(k_now + 1, k_now + n + 1)])
+                        if real.size and np.all(np.isfinite(real)):
+                            out[h].append(((z[:, n - 1] < real[-1]).mean(),
+                                           (z[:, :n].max(axis=1) < real.max()).mean()))
+            return made
+
+    forecaster = Recording(site, surfaces, policy=policy, settings=settings)
+    _feed(ForecastScheduler(forecaster), result, statistics, policy)
+    return {h: np.array(v).reshape(-1, 2) for h, v in out.items()}
+
+
+def pit_summary(values, bins=10):
+    """Plain-text PIT histograms (fraction per bin) of :func:`pit`'s values."""
+    lines = []
+    for h, v in values.items():
+        for j, what in enumerate(("value", "max")):
+            hist = np.histogram(v[:, j], bins=bins, range=(0.0, 1.0))[0] / max(len(v), 1)
+            lines.append(f"PIT {what:>5} at {h / 60:3.0f} min (n {len(v):5d}): "
+                         + " ".join(f"{x:.3f}" for x in hist))
+    return "\n".join(lines) + "\n"
 
 
 def wilson(k, n, z=1.959964):

@@ -60,6 +60,7 @@ import dataclasses
 import math
 
 import numpy as np
+from scipy import stats
 
 from cw_ros.messages import CLOSED, NONE
 from cw_ros.warning.policies import Inputs, fold_angle, make_policy
@@ -173,17 +174,29 @@ class _Series:
 
 
 class ARModel:
-    """ARIMA(p, 1, 0) of ``ln u0`` fitted by least squares (see the module docstring)."""
+    """ARIMA(p, d, 0) of a grid series fitted by least squares (see the module docstring).
 
-    def __init__(self, coefficients, covariance, sigma, last, rows):
+    The forecaster uses ``d = 1`` without a constant: ARIMA(p, 1, 0).  ``drift`` (a constant
+    in the regression of the differences) and ``differences=2`` are the variants that
+    ``scripts/forecast_pit.py`` measured against it (neither was better calibrated).
+    """
+
+    def __init__(self, coefficients, covariance, sigma, last, rows, dof=None, drift=False,
+                 slope=None):
         self.coefficients, self.covariance = coefficients, covariance
         self.sigma, self.last, self.rows = sigma, last, rows
+        # residual degrees of freedom of the fit: the scale of sigma's posterior
+        self.dof = max(rows - coefficients.size, 1) if dof is None else dof
+        self.drift = drift
+        self.slope = slope       # d = 2: the last first difference; None for d = 1
 
     @classmethod
-    def fit(cls, y, order, min_points):
+    def fit(cls, y, order, min_points, drift=False, differences=1):
         """Fit to the grid values ``y`` (NaN: gap); None when too few complete rows."""
+        if differences not in (1, 2):
+            raise ValueError(f"differences: 1 or 2, got {differences!r}")
         y = np.asarray(y, dtype=float)
-        d = np.diff(y)
+        d = np.diff(y, differences)
         n = d.size - order
         if n < min_points or not math.isfinite(y[-1]):
             return None
@@ -193,6 +206,8 @@ class ARModel:
         if ok.sum() < min_points:
             return None
         X, z = lags[ok], target[ok]
+        if drift:
+            X = np.column_stack([X, np.ones(X.shape[0])])
         xtx = X.T @ X
         try:
             inverse = np.linalg.inv(xtx)
@@ -200,33 +215,58 @@ class ARModel:
             return None
         a = inverse @ (X.T @ z)
         resid = z - X @ a
-        dof = max(int(ok.sum()) - order, 1)
+        dof = max(int(ok.sum()) - X.shape[1], 1)
         sigma = math.sqrt(float(resid @ resid) / dof)
         recent = d[-order:][::-1]        # dy_{t}, dy_{t-1}, ...
         if not np.all(np.isfinite(recent)):
             recent = np.where(np.isfinite(recent), recent, 0.0)
-        return cls(a, sigma ** 2 * inverse, sigma, (float(y[-1]), recent), int(ok.sum()))
+        if drift:
+            recent = np.append(recent, 1.0)     # the constant's regressor, kept last
+        slope = None
+        if differences == 2:
+            slope = float(y[-1] - y[-2]) if math.isfinite(y[-1] - y[-2]) else 0.0
+        return cls(a, sigma ** 2 * inverse, sigma, (float(y[-1]), recent), int(ok.sum()), dof,
+                   drift, slope)
 
-    def simulate(self, steps, normals, coefficient_normals, low=-math.inf, high=math.inf):
+    def simulate(self, steps, normals, coefficient_normals, low=-math.inf, high=math.inf,
+                 sigma_uniforms=None):
         """Paths of ``ln u0`` for ``steps`` grid steps: array (paths, steps).
 
         ``normals`` (paths, steps) are the shared innovations, ``coefficient_normals``
-        (paths, order) the draws of the coefficients.
+        (paths, >= number of coefficients) the draws of the coefficients,
+        ``sigma_uniforms`` (paths,) in (0, 1) the draws of the innovation scale.  The
+        parameters are drawn from their posterior under the flat prior
+        ``p(a, s^2) ~ 1 / s^2`` (Gelman et al., *Bayesian data analysis*, 3rd ed., section
+        14.2): ``s^2 = dof s_hat^2 / chi2_dof`` (the chi-square quantile of the uniform), then
+        ``a ~ N(a_hat, s^2 (X'X)^-1)``; the one-step predictive is then Student's t with
+        ``dof`` degrees of freedom.  Without ``sigma_uniforms`` the scale is the fitted one.
         """
         paths = normals.shape[0]
+        k = self.coefficients.size
         try:
             chol = np.linalg.cholesky(self.covariance)
         except np.linalg.LinAlgError:
             chol = np.zeros_like(self.covariance)
-        a = self.coefficients[None, :] + coefficient_normals @ chol.T
+        if sigma_uniforms is None:
+            scale = np.ones(paths)
+        else:
+            scale = np.sqrt(self.dof / stats.chi2.ppf(sigma_uniforms, self.dof))
+        # covariance is s_hat^2 (X'X)^-1: the ratio s / s_hat scales the draw
+        a = self.coefficients[None, :] + scale[:, None] * (coefficient_normals[:, :k] @ chol.T)
+        sigma = self.sigma * scale
         level, recent = self.last
-        lags = np.tile(recent, (paths, 1))
+        lags = np.tile(np.asarray(recent, dtype=float), (paths, 1))
+        p = k - 1 if self.drift else k       # the lagged differences (the constant stays)
         y = np.full(paths, level)
+        slope = np.full(paths, 0.0 if self.slope is None else self.slope)
         out = np.empty((paths, steps))
         for t in range(steps):               # the recursion is over time; vectorised over paths
-            dy = np.einsum("ij,ij->i", a, lags) + self.sigma * normals[:, t]
-            lags = np.roll(lags, 1, axis=1)
+            dy = np.einsum("ij,ij->i", a, lags) + sigma * normals[:, t]
+            lags[:, 1:p] = lags[:, 0:p - 1].copy()
             lags[:, 0] = dy
+            if self.slope is not None:       # d = 2: dy is the change of the slope
+                slope = slope + dy
+                dy = slope
             # a path with a near-unit root of the differences would run away: bounded
             y = np.clip(y + dy, low, high)
             out[:, t] = y
@@ -344,9 +384,7 @@ class WarningForecaster:
         k_now = math.floor(now / st.step)
         steps = int(round(st.max_horizon / st.step))
         k_forecast = int(round(now / st.period))
-        rng = np.random.default_rng([st.seed, max(k_forecast, 0)])
-        normals = rng.standard_normal((st.n_paths, steps))
-        coefficient_normals = rng.standard_normal((st.n_paths, st.order))
+        normals, coefficient_normals = self._draws(now)
         valid = self._valid(now)
         counts = {"fits": 0, "short": 0}
         classes = tuple(self._class_forecast(c, valid, now, k_now, steps, normals,
@@ -358,6 +396,36 @@ class WarningForecaster:
                  + ("; rise probabilities recalibrated (logistic, per horizon)"
                     if st.calibration else ""))
         return Forecast(float(now), self.policy.name, tuple(st.horizons), model, classes)
+
+    def _draws(self, now):
+        """The seeded random draws of the forecast at ``now``."""
+        st = self.settings
+        steps = int(round(st.max_horizon / st.step))
+        k_forecast = int(round(now / st.period))
+        rng = np.random.default_rng([st.seed, max(k_forecast, 0)])
+        normals = rng.standard_normal((st.n_paths, steps))
+        coefficient_normals = rng.standard_normal((st.n_paths, st.order + 1))
+        # (0, 1): the chi-square quantile of exactly 0 would be 0
+        sigma_uniforms = rng.uniform(1e-12, 1.0, st.n_paths)
+        return normals, (coefficient_normals, sigma_uniforms)
+
+    def margin_paths(self, anemometer_id, vehicle_class, target, now):
+        """The forecast's paths of ``ln u0 - ln reach(>= target)`` at one anemometer.
+
+        Array (paths, steps) on the grid after ``now``, drawn exactly as :meth:`forecast`
+        draws them at ``now`` (same seed, same fit); None without a model.  For diagnostics:
+        the PIT of the predicted margin (:func:`cw_ros.batch.forecast.pit`).
+        """
+        st = self.settings
+        a = next(x for x in self.site.anemometers if x.id == anemometer_id)
+        c = next(x for x in self.site.classes if x.name == vehicle_class)
+        normals, coefficient_normals = self._draws(now)
+        return self._margin_paths(a, c, target, math.floor(now / st.step), normals.shape[1],
+                                  normals, coefficient_normals, {"fits": 0, "short": 0})
+
+    def grid_margin(self, anemometer_id, vehicle_class, target, k):
+        """``ln u0 - ln reach(>= target)`` of grid bin ``k`` as the model sees it (NaN: none)."""
+        return _margin(self._series[anemometer_id].bins.get(k), vehicle_class, target)
 
     def _margin_paths(self, a, c, target, k_now, steps, normals, coefficient_normals, counts):
         """Paths of ``ln u0 - ln reach(>= target)`` at anemometer ``a`` (None: no model)."""
@@ -373,7 +441,8 @@ class WarningForecaster:
             counts["short"] += 1
             return None
         counts["fits"] += 1
-        return model.simulate(steps, normals, coefficient_normals, MARGIN_MIN, MARGIN_MAX)
+        return model.simulate(steps, normals, coefficient_normals[0], MARGIN_MIN, MARGIN_MAX,
+                              coefficient_normals[1])
 
     def _class_forecast(self, c, valid, now, k_now, steps, normals, coefficient_normals,
                         counts):
