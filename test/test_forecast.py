@@ -247,8 +247,11 @@ def test_forecast_beats_persistence_at_30_min_on_every_storm(storm_backtest):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="not calibrated within the stated band at 30 min: "
-                   "rises are under-forecast at p < 0.1 (observed 0.15) and over-forecast "
-                   "at p > 0.9 (observed 0.7); see docs/engineer.md, Forecast. A logistic "
+                   "rises are under-forecast at p < 0.2 (0.018 said, 0.149 observed; 0.13 "
+                   "said, 0.40 observed) and over-forecast at p > 0.9 (0.95 said, 0.70 "
+                   "observed). The PIT of the forecast margin shows a bias, not a too narrow "
+                   "spread (realised above the 90 % quantile in 45 % of the cases at 30 min); "
+                   "see docs/engineer.md, Forecast, and scripts/forecast_pit.py. A logistic "
                    "recalibration fitted on other storms (scripts/calibrate_forecast.py) "
                    "did not carry over to these: cw_ros.warning.forecast.CALIBRATION")
 def test_forecast_is_calibrated_at_30_min(storm_backtest):

@@ -25,18 +25,23 @@ fitted offline):
   multiplicative (the spread of ``u0`` grows with ``u0``, as turbulence does, eq. 2.6);
   differencing (no intercept) lets a rising or falling storm go on with the momentum the
   recent history shows, damped by the fitted ``a_i``.
-- Uncertainty: each Monte Carlo path draws its own coefficients from the least-squares
-  sampling distribution ``N(a_hat, s^2 (X'X)^-1)`` and its innovations from ``N(0, s^2)``, so
-  the spread holds both the weather's randomness and the uncertainty of a fit to a short
-  history.  ``n_paths`` paths, seeded per forecast time (``seed``, ``k``): the same inputs give
-  the same numbers, live and offline.
+- Uncertainty: each Monte Carlo path draws its own parameters from their posterior under the
+  flat prior ``p(a, s^2) ~ 1 / s^2`` -- the innovation variance ``s^2 = dof s_hat^2 /
+  chi2_dof`` (``dof``: the fit's residual degrees of freedom), then the coefficients from
+  ``N(a_hat, s^2 (X'X)^-1)`` -- and its innovations from ``N(0, s^2)``, so the spread holds
+  both the weather's randomness and the uncertainty of a fit to a short history (the
+  one-step predictive is Student's t with ``dof`` degrees of freedom, wider than the normal
+  for the 30-row fits at the start of a record).  ``n_paths`` paths, seeded per forecast
+  time (``seed``, ``k``): the same inputs give the same numbers, live and offline.
 - All series of a site share the innovations (fully correlated weather: one storm over one
   crossing; estimate: the anemometers of a crossing are a few hundred metres apart, far less
   than the storm's scale of tens of km, section 6.1.3), each with its own ``s`` and ``a_i``.
-- A rise: some anemometer's margin reaches zero (the engine's worst-anemometer rule; levels
-  rise at once).  The gust distribution enters through the policy: the risk policy's ``P_G``
-  surfaces integrate the gusts at a given mean (chapter 5), a gust scheme's reach is its
-  threshold over the measured gust factor, whose changes the margin series carries.
+- A rise: some anemometer's margin reaches zero at some grid point within the horizon (a
+  first passage: the maximum over the horizon, not the value at its end; the engine's
+  worst-anemometer rule; levels rise at once).  The gust distribution enters through the
+  policy: the risk policy's ``P_G`` surfaces integrate the gusts at a given mean (chapter 5),
+  a gust scheme's reach is its threshold over the measured gust factor, whose changes the
+  margin series carries.
 - Lifting: the level falls when the raw level has stayed below it for ``hold_time``, i.e. every
   anemometer's margin to the current level's reach below zero; the time the raw level has
   already been below it at ``T`` (seen at earlier forecast times, so to one ``period``)

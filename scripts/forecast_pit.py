@@ -1,0 +1,85 @@
+"""PIT histograms and backtest of the level forecast, for the shipped model and its variants.
+
+``python scripts/forecast_pit.py OUT_DIR [--variant NAME] BAG [BAG ...]``: analyses each bag
+with the demo viaduct site (risk policy), makes the forecasts ``warning_forecast`` would make,
+and prints (and writes to ``OUT_DIR/pit_<variant>.txt``) the PIT histograms of the forecast
+margin at each horizon (:func:`cw_ros.batch.forecast.pit`) and the pooled backtest
+(:func:`cw_ros.batch.forecast.backtest`); ``OUT_DIR/reliability_<variant>.png`` is the
+reliability diagram.
+
+Variants (the time-series model of the margin; everything else as shipped):
+
+- ``shipped``: ARIMA(2, 1, 0), no constant (``ForecastSettings()``);
+- ``drift``: ARIMA(2, 1, 0) with a constant in the differences (the storm's trend goes on);
+- ``order10``: ARIMA(10, 1, 0): ten lags of 60 s span one 10-min averaging window, the memory
+  of the moving mean;
+- ``order10-drift``: both;
+- ``d2``: ARIMA(2, 2, 0): the slope of ``ln u0`` goes on (a local linear trend).
+
+The variants replace :meth:`ARModel.fit` in this process only; the node and ``crosswind bags
+backtest`` always run the shipped model.
+"""
+
+import argparse
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+SITE = ROOT / "config" / "sites" / "demo_viaduct.yaml"
+VARIANTS = {"shipped": (2, {}), "drift": (2, {"drift": True}), "order10": (10, {}),
+            "order10-drift": (10, {"drift": True}), "d2": (2, {"differences": 2})}
+
+
+def main(argv=None):
+    """Analyse, forecast, print the PIT histograms and the backtest of one variant."""
+    import dataclasses
+
+    import numpy as np
+
+    from cw_ros.batch.analyze import analyze
+    from cw_ros.batch.forecast import (backtest, forecasts_from_analysis, pit, pit_summary,
+                                       plot_reliability, statistics_of_analysis)
+    from cw_ros.warning import forecast as model
+    from cw_ros.warning.site import load_site, load_site_surfaces
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("out")
+    parser.add_argument("bags", nargs="+")
+    parser.add_argument("--variant", choices=sorted(VARIANTS), default="shipped")
+    args = parser.parse_args(argv)
+    order, options = VARIANTS[args.variant]
+    if options:
+        fit = model.ARModel.fit.__func__
+        model.ARModel.fit = classmethod(lambda cls, y, o, m: fit(cls, y, o, m, **options))
+    settings = dataclasses.replace(model.ForecastSettings(), order=order)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    site = load_site(SITE)
+    surfaces = load_site_surfaces(site, missing_ok=True)
+    records, values = [], {}
+    for bag in args.bags:
+        work = out / f"analysis_{args.variant}_{pathlib.Path(bag).name}"
+        result = analyze(bag, site, out=work, plot=False)
+        statistics = statistics_of_analysis(work)
+        records.append((forecasts_from_analysis(site, result, statistics, settings=settings,
+                                                surfaces=surfaces), result))
+        for h, v in pit(site, result, statistics, settings=settings,
+                        surfaces=surfaces).items():
+            values.setdefault(h, []).append(v)
+    values = {h: np.vstack(v) for h, v in values.items()}
+    scores = backtest(records, settings.horizons)
+    plot_reliability(scores, out / f"reliability_{args.variant}.png")
+    text = (f"variant {args.variant}: ARIMA({order},{options.get('differences', 1)},0)"
+            f"{' with drift' if options.get('drift') else ''}; bags: {' '.join(args.bags)}\n"
+            + pit_summary(values) + scores.summary())
+    tmp = out / f".pit_{args.variant}.txt.tmp"
+    tmp.write_text(text)
+    tmp.replace(out / f"pit_{args.variant}.txt")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
