@@ -20,13 +20,17 @@ import datetime
 import math
 import pathlib
 
+import numpy as np
+
 from cw_ros.bags.reader import BagError, read_messages, require_messages
+from cw_ros.bags.samples import decode_wind_samples, read_raw
 from cw_ros.bags.writer import BagWriter, qos
 from cw_ros.warning.chain import StatisticsSettings, build_monitor, build_scheduler
 from cw_ros.messages import (LEVEL_NAMES, as_received, stamp_seconds, statistics_fields,
                              warning_fields)
 from cw_ros.warning.site import load_site
 from cw_ros.warning.skipping import SkippingMonitor
+from cw_ros.wind.batch_statistics import RecordStatistics, all_accepted
 
 HEARTBEAT_PERIOD = 1.0  # s, wind_warning's default heartbeat_period
 WIND_SAMPLE = "cw_msgs/msg/WindSample"
@@ -166,7 +170,7 @@ class _Timer:
 
 def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSettings(),
             surfaces_dir=None, heartbeat_period=HEARTBEAT_PERIOD, plot=True, fast=True,
-            skip_repeats=None):
+            skip_repeats=None, batch_statistics=None):
     """Analyse ``bag`` for the site in ``site_file`` under each policy; see the module docstring.
 
     Parameters
@@ -196,6 +200,11 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         Skip the engine evaluations that repeat the last state (default: ``fast``); False
         with ``fast=True`` is the timer jumps alone (the implementation before the skips),
         the reference the skipping monitor is tested against.
+    batch_statistics : bool, optional
+        Compute each anemometer's statistics in one pass over its record
+        (:mod:`cw_ros.wind.batch_statistics`, bit-identical snapshots) instead of sample by
+        sample (default: ``fast``).  Only for an intact bag whose every sample the nodes would
+        accept; otherwise, and with False, the streaming ``RollingWindStatistics``.
 
     Returns
     -------
@@ -284,8 +293,27 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         run_ticks(now, log_ns)
         run_heartbeats(now, log_ns)
 
+    def add_sample(anemometer_id, now, log_time, stamp, speed, direction, gust, frame_id):
+        run_timers(now, log_time)
+        accepted, emitted = scheduler.add_sample(anemometer_id, stamp, speed, direction, gust,
+                                                 now=now, frame_id=frame_id)
+        result.samples += 1
+        result.rejected += not accepted
+        result.start = now if math.isnan(result.start) else result.start
+        result.end = now
+        deliver(emitted, log_time)
+
     try:
-        for message in read_messages(bag, topics=None):
+        rows = None
+        if fast if batch_statistics is None else batch_statistics:
+            rows = _batch_records(bag, by_topic, scheduler, weibull=writer is not None)
+        if rows is not None:
+            # every record all accepted: the statistics are the one-pass arrays (exact), the
+            # timers, the scheduler and the monitors run as below on their snapshots
+            for anemometer_id, log_time, t, u, d, g in rows:
+                add_sample(anemometer_id, log_time * 1e-9, log_time, t, u, d, g, None)
+            rows = ()
+        for message in read_messages(bag, topics=None) if rows is None else ():
             anemometer_id = by_topic.get(_norm(message.topic))
             if anemometer_id is None:
                 continue
@@ -293,18 +321,10 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
                 key = (_norm(message.topic), message.msgtype)
                 result.wrong_type[key] = result.wrong_type.get(key, 0) + 1
                 continue
-            now = message.log_time * 1e-9
-            run_timers(now, message.log_time)
             sample = message.message
-            accepted, emitted = scheduler.add_sample(
-                anemometer_id, stamp_seconds(sample.header.stamp), float(sample.speed),
-                float(sample.direction), float(sample.gust), now=now,
-                frame_id=sample.header.frame_id)
-            result.samples += 1
-            result.rejected += not accepted
-            result.start = now if math.isnan(result.start) else result.start
-            result.end = now
-            deliver(emitted, message.log_time)
+            add_sample(anemometer_id, message.log_time * 1e-9, message.log_time,
+                       stamp_seconds(sample.header.stamp), float(sample.speed),
+                       float(sample.direction), float(sample.gust), sample.header.frame_id)
     except BagError as exc:
         result.error = str(exc)
     finally:
@@ -325,6 +345,48 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
             from cw_ros.batch.plot import plot_levels
             result.outputs["plot"] = plot_levels(result, site.class_names, out / "levels.png")
     return result
+
+
+def _batch_records(bag, by_topic, scheduler, weibull):
+    """The site's samples as ``(anemometer, log_time, t, u, d, g)`` rows in file order, or None.
+
+    With the rows, the scheduler's statistics are replaced by one-pass
+    :class:`~cw_ros.wind.batch_statistics.RecordStatistics` of the same settings.
+
+    None (and the scheduler untouched) unless the bag reads without damage, every message on
+    the site's topics is a WindSample of its anemometer's frame_id and every sample would be
+    accepted at the log time it arrives: then the streaming path must count what it rejects,
+    as the nodes do.
+    """
+    try:
+        raws = read_raw(bag, topics=None)
+    except BagError:
+        return None      # damage: the streaming path reports it (and what decodes) exactly
+    records, order = {}, []
+    for topic, msgtype, log_time, raw in raws:
+        anemometer_id = by_topic.get(_norm(topic))
+        if anemometer_id is None:
+            continue
+        if msgtype != WIND_SAMPLE:
+            return None
+        records.setdefault(anemometer_id, ([], []))
+        records[anemometer_id][0].append(raw)
+        records[anemometer_id][1].append(log_time)
+        order.append(anemometer_id)
+    replacements, columns = {}, {}
+    for anemometer_id, (data, log_times) in records.items():
+        like = scheduler.statistics[anemometer_id]
+        decoded = decode_wind_samples(data, anemometer_id)
+        if decoded is None:
+            return None
+        now = np.asarray(log_times, dtype=np.int64) * 1e-9
+        if not all_accepted(*decoded, now=now, future_tolerance=like.future_tolerance,
+                            max_speed=like.max_speed):
+            return None
+        replacements[anemometer_id] = RecordStatistics(like, *decoded, weibull=weibull)
+        columns[anemometer_id] = iter(zip(log_times, *(x.tolist() for x in decoded)))
+    scheduler.statistics.update(replacements)
+    return [(a, *next(columns[a])) for a in order]
 
 
 def result_from_recording(bag, warning_topic="/wind_warning",
