@@ -46,6 +46,7 @@ Not used by the live node: live, one evaluation per snapshot is cheap next to th
 and the node publishes a heartbeat with the current numbers.
 """
 
+import bisect
 import math
 
 import numpy as np
@@ -79,6 +80,8 @@ class SkippingMonitor(WarningMonitor):
                             for c in site.classes if c.name in engine.surfaces
                             and engine.road_condition in engine.surfaces[c.name].conditions}
         self._raw = {}        # anemometer id -> (snapshot, road condition, {class: Raw})
+        # risk policy: (class, anemometer id) -> _SpeedLimitBound, the surface it looks up
+        self._limit_surfaces = {}
         self.evaluated = 0
         self.skipped = 0
 
@@ -86,9 +89,12 @@ class SkippingMonitor(WarningMonitor):
     def counts(self):
         """Full evaluations, skipped ones, risk levels proved by the bound, levels looked up."""
         bounds = (self._bounds or {}).values()
+        limits = self._limit_surfaces.values()
         return {"evaluated": self.evaluated, "skipped": self.skipped,
                 "levels_proved": sum(b.proved for b in bounds),
-                "levels_computed": sum(b.computed for b in bounds)}
+                "levels_computed": sum(b.computed for b in bounds),
+                "limits_proved": sum(b.proved for b in limits),
+                "limits_computed": sum(b.computed for b in limits)}
 
     def _evaluate(self, now):
         """The engine's update at ``now``, or its known outcome (module docstring).
@@ -150,9 +156,14 @@ class SkippingMonitor(WarningMonitor):
         angles = engine._angles(s)[0]
         by_class = {}
         for c in engine.site.classes:
-            inputs = Inputs(c.name, c.reference_speed, a, s, angles, condition,
-                            engine.surfaces.get(c.name))
             bound = self._bounds.get(c.name) if self._bounds is not None else None
+            surface = engine.surfaces.get(c.name)
+            if bound is not None and bound.usable:
+                surface = self._limit_surfaces.get((c.name, a.id))
+                if surface is None:
+                    surface = self._limit_surfaces[(c.name, a.id)] = _SpeedLimitBound(
+                        engine.surfaces[c.name], bound)
+            inputs = Inputs(c.name, c.reference_speed, a, s, angles, condition, surface)
             if bound is not None:
                 by_class[c.name] = bound.raw(engine.policy, a.id, inputs)
             else:
@@ -191,6 +202,7 @@ class _LevelBound:
         th = site.thresholds
         self.log_thresholds = (math.log(th.advisory), math.log(th.restricted))
         self.condition = condition
+        self.upper = bool(site.use_upper_bound)
         self._ref = {}     # anemometer id -> (u0, angles, log P_G, Raw)
         self.proved = self.computed = 0
 
@@ -219,3 +231,109 @@ class _LevelBound:
         else:
             self._ref.pop(anemometer_id, None)
         return raw
+
+
+def _cell(axis, x):
+    """Cell index and fraction of ``x`` on a sorted list (inside it), as the surface locates."""
+    i = min(max(bisect.bisect_right(axis, x) - 1, 0), len(axis) - 2)
+    return i, min(max((x - axis[i]) / (axis[i + 1] - axis[i]), 0.0), 1.0)
+
+
+class _SpeedLimitBound:
+    """A class's surface as the risk policy sees it, with ``max_vehicle_speed`` proved unchanged.
+
+    A RESTRICTED or CLOSED level is looked up at every snapshot (``_LevelBound`` does not prove
+    them), and most of that lookup is :meth:`Surface.max_vehicle_speed`: ``P_G`` over a scan
+    of ``v0`` (every ``step`` m/s and every node), the answer the last scan point before the
+    first ``P_G > p``.  That answer is a scan point, so it stays the same while every
+    ``log P_G`` before the first exceedance stays below ``log p`` and the first one above it.
+    Each scan point's ``log P_G`` moves by at most ``L_u |du0| + L_a |dalpha|``, with ``L_u``
+    the largest node-to-node slope in ``u0`` of the table's cells between the two ``u0``
+    (over every ``v0`` and ``alpha_w`` node: inside a cell the interpolant's slope is a convex
+    combination of those) and ``L_a`` likewise in ``alpha_w`` -- the argument of
+    :class:`_LevelBound`, cell by cell, valid at every scan ``v0``.  When that stays below the
+    reference scan's smallest distance to ``log p`` (less ``_LevelBound.MARGIN``) the answer
+    is the reference's.  Only inside the grid, for the bound's condition and column and the
+    same ``p`` and ``step``.  Otherwise the scan runs, on the surface's interpolation
+    factored (bilinear in ``u0`` and ``alpha_w`` at the ``v0`` nodes, then linear in ``v0``:
+    the same multilinear interpolant, equal to rounding, ~1e-13 in ``log P``), and its answer
+    is taken only when every scan point it rests on lies more than ``2 MARGIN`` from ``log p``
+    (the new reference); nearer, the surface scans itself.  Everything but
+    ``max_vehicle_speed`` is the surface's own (a test compares the answers with the
+    surface's on random walks through the restricted range).  One per
+    class and anemometer (each its own reference).
+    """
+
+    def __init__(self, surface, bound):
+        self._surface = surface
+        self._bound = bound
+        self._ref = None      # (p, step, u0, alpha, margin, answer)
+        self.proved = self.computed = 0
+        # per grid cell the largest node-to-node slope over every other axis (the bound
+        # of a move inside those cells; the largest over the cells a move crosses)
+        table = surface._log[surface.condition_index(bound.condition), ..., int(bound.upper)]
+        u, _, a = (np.asarray(x, dtype=float) for x in surface._axes_list)
+        self._u, self._a = u, a
+        self._table = table
+        self._scans = None    # (step, scan, v0 cell, fraction) of the last step asked for
+        self._slope_u = np.max(np.abs(np.diff(table, axis=0)), axis=(1, 2)) / np.diff(u)
+        self._slope_a = np.max(np.abs(np.diff(table, axis=2)), axis=(0, 1)) / np.diff(a)
+
+    def _scan(self, step):
+        """The v0 scan of ``Surface.max_vehicle_speed`` with each point's v0 cell and fraction."""
+        if self._scans is None or self._scans[0] != step:
+            v = np.asarray(self._surface.vehicle_speed, dtype=float)
+            scan = np.union1d(np.arange(v[0], v[-1], step), self._surface.vehicle_speed)
+            iv = np.clip(np.searchsorted(v, scan, side="right") - 1, 0, v.size - 2)
+            tv = np.clip((scan - v[iv]) / (v[iv + 1] - v[iv]), 0.0, 1.0)
+            self._scans = (step, scan, iv, tv)
+        return self._scans
+
+    def _slope(self, axis, slopes, x0, x1):
+        """The largest cell slope over the cells between ``x0`` and ``x1`` (inside the grid)."""
+        lo = max(int(np.searchsorted(axis, min(x0, x1), side="right")) - 1, 0)
+        hi = min(int(np.searchsorted(axis, max(x0, x1), side="left")), slopes.size)
+        return float(np.max(slopes[lo:max(hi, lo + 1)]))
+
+    def __getattr__(self, name):
+        return getattr(self._surface, name)
+
+    def max_vehicle_speed(self, p, u0, alpha_w, condition, upper=False, step=0.25):
+        """:meth:`cw_ros.surfaces.surface.Surface.max_vehicle_speed`, proved or computed."""
+        bound, surface = self._bound, self._surface
+        p, u0, alpha_w = float(p), float(u0), float(alpha_w)
+        usable = (condition == bound.condition and bool(upper) == bound.upper
+                  and 0.0 < p <= 1.0 and bound._inside(u0, (alpha_w,)))
+        if not usable:
+            self._ref = None
+            return surface.max_vehicle_speed(p, u0, alpha_w, condition, upper=upper, step=step)
+        ref = self._ref
+        if ref is not None and ref[0] == p and ref[1] == step:
+            change = (self._slope(self._u, self._slope_u, u0, ref[2]) * abs(u0 - ref[2])
+                      + self._slope(self._a, self._slope_a, alpha_w, ref[3])
+                      * abs(alpha_w - ref[3]))
+            if change + bound.MARGIN < ref[4]:
+                self.proved += 1
+                return ref[5]
+        self.computed += 1
+        step, scan, iv, tv = self._scan(step)
+        # log P_G at every scan point: the surface's multilinear interpolation of its log
+        # table, factored (bilinear in u0 and alpha_w at the v0 nodes, then linear in v0):
+        # equal to the surface's to rounding (~1e-13), so a point decides only farther than
+        # MARGIN from log p; nearer, the surface scans itself
+        axis_u, _, axis_a = surface._axes_list
+        iu, tu = _cell(axis_u, u0)
+        ia, ta = _cell(axis_a, alpha_w)
+        t = self._table
+        col = ((1.0 - tu) * (1.0 - ta) * t[iu, :, ia] + (1.0 - tu) * ta * t[iu, :, ia + 1]
+               + tu * (1.0 - ta) * t[iu + 1, :, ia] + tu * ta * t[iu + 1, :, ia + 1])
+        excess = (1.0 - tv) * col[iv] + tv * col[iv + 1] - math.log(p)
+        above = np.nonzero(excess > 0.0)[0]
+        k = int(above[0]) if above.size else scan.size
+        margin = float(np.min(np.abs(excess[:k + 1]))) - bound.MARGIN
+        if not margin > bound.MARGIN:
+            self._ref = None
+            return surface.max_vehicle_speed(p, u0, alpha_w, condition, upper=upper, step=step)
+        answer = float(scan[-1]) if k == scan.size else math.nan if k == 0 else float(scan[k - 1])
+        self._ref = (p, step, u0, alpha_w, margin, answer) if margin > 0 else None
+        return answer
