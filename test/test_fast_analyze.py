@@ -154,3 +154,31 @@ def test_speed_limit_proof_equals_the_surface_scan(vehicle_class):
         answers.add(want)
     assert limit.proved > 50 and limit.computed > 50   # both ways taken
     assert len(answers) > 2    # the walk crossed several limits
+
+
+def test_the_bounds_conversion_to_the_surface_speed_is_the_policys():
+    import dataclasses
+
+    from cw_ros.warning.chain import build_monitor
+    from cw_ros.warning.policies import Inputs
+    from cw_ros.wind.statistics import WindSnapshot
+
+    site, monitor = build_monitor(SITE)
+    engine = monitor.engine
+    rng = np.random.default_rng(8)
+    base = WindSnapshot(0, 600.0, 600, 0, *([math.nan] * 13))
+    checked = 0
+    for c in site.classes:
+        surface = engine.surfaces[c.name]
+        bound = _LevelBound(surface, site, "dry", c.reference_speed)
+        for anem in site.anemometers:
+            for _ in range(200):
+                ti = float(rng.choice([math.nan, 0.0, rng.uniform(0.01, 0.4)]))
+                snap = dataclasses.replace(base, mean_speed=float(rng.uniform(0.0, 40.0)),
+                                           turbulence_intensity=ti)
+                inputs = Inputs(c.name, c.reference_speed, anem, snap, (0.1,), "dry", surface)
+                want = engine.policy._to_surface_speed(inputs, surface)[0]
+                got = bound._surface_speed(engine.policy, inputs)
+                assert got == pytest.approx(want, rel=1e-14, abs=0.0)
+                checked += 1
+    assert checked == 200 * len(site.classes) * len(site.anemometers)

@@ -53,7 +53,8 @@ import numpy as np
 
 from cw_ros.messages import RESTRICTED
 from cw_ros.warning.monitor import WarningMonitor
-from cw_ros.warning.policies import Inputs, RiskPolicy
+from cw_ros.warning.policies import PEAK_FACTOR, Inputs, RiskPolicy
+from cw_ros.wind.profile import turbulence_intensity
 
 
 def _finite_or(x, default=-math.inf):
@@ -190,6 +191,7 @@ class _LevelBound:
     """
 
     MARGIN = 1e-9   # log space; rounding of the interpolation and exp/log is ~1e-13
+    U0_ROUNDING = 1e-12   # relative; _surface_speed against the policy's conversion, ~1e-16
 
     def __init__(self, surface, site, condition, reference_speed):
         table = surface._log[surface.condition_index(condition), ..., int(site.use_upper_bound)]
@@ -205,20 +207,51 @@ class _LevelBound:
         self.upper = bool(site.use_upper_bound)
         self._ref = {}     # anemometer id -> (u0, angles, log P_G, Raw)
         self.proved = self.computed = 0
+        self._z_ref = float(surface.metadata["reference_height"])
+        self._z0_surface = float(surface.metadata["roughness_length"])
+        self._shelter = site.shelter_factor
+        self._conversion = {}   # anemometer id -> constants of _surface_speed
+
+    def _surface_speed(self, policy, inputs):
+        """``u0`` at the surface's height and terrain, as ``RiskPolicy._to_surface_speed``.
+
+        The same formula with its snapshot-independent logarithms kept per anemometer (the
+        policy recomputes them for every class at every snapshot).  Only the proof uses it, and
+        the proof allows ``U0_ROUNDING`` for any rounding apart from the policy's (a test
+        compares both); a policy with another conversion uses its own.
+        """
+        if type(policy)._to_surface_speed is not RiskPolicy._to_surface_speed:
+            return policy._surface_speed_of(inputs, inputs.surface)[0]
+        anem, snap = inputs.anemometer, inputs.snapshot
+        c = self._conversion.get(anem.id)
+        if c is None or c[0] is not anem:
+            z0, z_ref = anem.roughness_length, self._z_ref
+            c = self._conversion[anem.id] = (
+                anem, math.log(z_ref / z0), math.log(anem.height / z0),
+                turbulence_intensity(z_ref, z0), math.log(anem.height / z0)
+                / math.log(z_ref / z0), 1.0 + PEAK_FACTOR * turbulence_intensity(
+                    z_ref, self._z0_surface))
+        _, up, down, i_site, ti_scale, surface_gust = c
+        u_ref = snap.mean_speed * up / down * self._shelter
+        ti = getattr(snap, "turbulence_intensity", math.nan)
+        if math.isfinite(ti) and ti > 0:
+            i_site = max(i_site, ti * ti_scale)
+        return u_ref * max(1.0, (1.0 + PEAK_FACTOR * i_site) / surface_gust)
 
     def _inside(self, u0, angles):
-        return (bool(angles) and math.isfinite(u0) and u0 <= self.u_top
+        # (1 + U0_ROUNDING): a u0 from _surface_speed stays inside with its rounding
+        return (bool(angles) and math.isfinite(u0) and u0 * (1.0 + self.U0_ROUNDING) <= self.u_top
                 and all(self.a_lo <= x <= self.a_hi for x in angles))
 
     def raw(self, policy, anemometer_id, inputs):
         """The policy's ``Raw`` for ``inputs``: proved from the reference, or computed."""
         if not self.usable or inputs.road_condition != self.condition:
             return policy.raw(inputs)
-        u0 = policy._surface_speed_of(inputs, inputs.surface)[0]
+        u0 = self._surface_speed(policy, inputs)
         angles = inputs.wind_angles
         ref = self._ref.get(anemometer_id)
         if ref is not None and len(angles) == len(ref[1]) and self._inside(u0, angles):
-            change = (self.slope_u * abs(u0 - ref[0])
+            change = (self.slope_u * (abs(u0 - ref[0]) + self.U0_ROUNDING * (u0 + ref[0]))
                       + self.slope_a * max(abs(x - y) for x, y in zip(angles, ref[1])))
             distance = min(abs(ref[2] - t) for t in self.log_thresholds)
             if change + self.MARGIN < distance:
@@ -267,6 +300,8 @@ class _SpeedLimitBound:
     def __init__(self, surface, bound):
         self._surface = surface
         self._bound = bound
+        # read at every assessment: held here, not looked up through __getattr__
+        self.metadata, self.conditions = surface.metadata, surface.conditions
         self._ref = None      # (p, step, u0, alpha, margin, answer)
         self.proved = self.computed = 0
         # per grid cell the largest node-to-node slope over every other axis (the bound
