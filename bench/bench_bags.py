@@ -1,11 +1,17 @@
 """Throughput of `crosswind bags analyze` against the plain read-and-deserialise rate of the
 same bag with rosbags' AnyReader (the floor any analysis of the bag pays), in one process.
 
+analyze is timed three ways on the same bag: the default (one-pass statistics of
+cw_ros.wind.batch_statistics where the bag allows it), with the streaming statistics
+(batch_statistics=False: RollingWindStatistics sample by sample, the path before the one-pass
+statistics) and writing its outputs as the command does (analysis bag and timeline, no plot).
+
 .venv/bin/python bench/bench_bags.py [BAG] [SITE]   (default: the shipped storm and site)
 """
 
 import pathlib
 import sys
+import tempfile
 import time
 
 from rosbags.highlevel import AnyReader
@@ -46,10 +52,20 @@ def main():
     def run_analyze():
         return analyze(bag, site, plot=False)
 
+    def run_streaming():
+        return analyze(bag, site, plot=False, batch_statistics=False)
+
+    def run_written():
+        with tempfile.TemporaryDirectory() as tmp:
+            return analyze(bag, site, plot=False, out=tmp)
+
     t_rosbags, n = best_of(3, rosbags_read)
     t_own, n_own = best_of(3, own_read)
-    t_analyze, result = best_of(1, run_analyze)
-    assert n == n_own == result.samples, (n, n_own, result.samples)
+    t_analyze, result = best_of(2, run_analyze)
+    t_streaming, streamed = best_of(2, run_streaming)
+    t_written, written = best_of(2, run_written)
+    assert n == n_own == result.samples == streamed.samples == written.samples, \
+        (n, n_own, result.samples)
     print(f"bag {bag} ({n} WindSample messages), site {site.name}")
     print(f"{'step':<46} {'samples/s':>12} {'ratio':>8}")
     print(f"{'rosbags AnyReader read + deserialise (baseline)':<46} {n / t_rosbags:12.0f} "
@@ -58,6 +74,10 @@ def main():
           f"{t_rosbags / t_own:8.2f}")
     print(f"{'crosswind bags analyze (risk policy, no plot)':<46} {n / t_analyze:12.0f} "
           f"{t_rosbags / t_analyze:8.3f}")
+    print(f"{'  the same, streaming statistics':<46} {n / t_streaming:12.0f} "
+          f"{t_rosbags / t_streaming:8.3f}")
+    print(f"{'  the same, writing analysis bag + timeline':<46} {n / t_written:12.0f} "
+          f"{t_rosbags / t_written:8.3f}")
     counts = next(iter(result.evaluations.values()))
     print(f"analyze covers {(result.end - result.start) / t_analyze:.0f} s of recorded storm per "
           f"wall second ({len(result.policies)} policy, "
@@ -71,8 +91,6 @@ def main():
 
 def archive(years=2.0):
     """A met mast's 10-min archive of ``years``: analyze against the read of the same bag."""
-    import tempfile
-
     import numpy as np
     import yaml
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from cw_ros.bags.reader import read_messages
-from cw_ros.bags.samples import decode_wind_samples, read_raw
+from cw_ros.bags.samples import decode_wind_samples
 from cw_ros.bags.synth import write_bag
 from cw_ros.bags.writer import BagWriter, qos
 from cw_ros.batch import analyze as analyze_module
@@ -41,8 +41,8 @@ def test_vectorised_decode_equals_rosbags_on_the_shipped_storm():
             (s.header.frame_id, stamp_seconds(s.header.stamp), float(s.speed),
              float(s.direction), float(s.gust)))
     raws = {}
-    for topic, _, _, raw in read_raw(STORM, topics=None):
-        raws.setdefault(topic, []).append(raw)
+    for m in read_messages(STORM, deserialize=False):
+        raws.setdefault(m.topic, []).append(m.message)
     assert set(raws) == set(by_topic)
     for topic, rows in by_topic.items():
         frame_id = rows[0][0]
@@ -112,7 +112,7 @@ def test_a_bag_with_rejections_takes_the_streaming_path_and_counts_them(tmp_path
     assert _bag_bytes(tmp_path / "fast") == _bag_bytes(tmp_path / "slow")
 
 
-def test_a_clean_synthetic_bag_takes_the_one_pass_path(tmp_path):
+def test_a_clean_synthetic_bag_takes_the_one_pass_path(tmp_path, monkeypatch):
     t = 1.7e9 + np.arange(0.0, 900.0, 0.5)
     u = 15.0 + 2.0 * np.sin(t / 30.0)
     write_bag(tmp_path / "bag", {"mast": (t, u, np.full(t.size, 2.0), np.full(t.size, math.nan))},
@@ -124,6 +124,9 @@ def test_a_clean_synthetic_bag_takes_the_one_pass_path(tmp_path):
     slow = analyze(tmp_path / "bag", site, out=tmp_path / "slow", plot=False,
                    batch_statistics=False)
     assert fast.samples == slow.samples == t.size
+    monkeypatch.setattr(analyze_module, "MAX_BATCH_SAMPLES", t.size - 1)   # too many: streams
+    assert analyze_module._batch_records(tmp_path / "bag", {"/t/wind": "mast"}, build_scheduler(
+        load_site(site)), False) is None
     assert _bag_bytes(tmp_path / "fast") == _bag_bytes(tmp_path / "slow")
 
 

@@ -15,19 +15,7 @@ The CDR layout (little-endian CDR, ``00 01 00 00`` encapsulation header; offsets
 
 import numpy as np
 
-from cw_ros.bags.reader import read_messages
-
 _HEADER = b"\x00\x01\x00\x00"   # CDR_LE, no options
-
-
-def read_raw(bag, topics):
-    """``[(topic, msgtype, log_time, raw CDR bytes)]`` of ``topics``, in file order.
-
-    Raises what :func:`cw_ros.bags.reader.read_messages` raises (a damaged bag:
-    :class:`~cw_ros.bags.reader.BagDamaged` after the last readable message).
-    """
-    return [(m.topic, m.msgtype, m.log_time, m.message)
-            for m in read_messages(bag, topics=topics, deserialize=False)]
 
 
 def decode_wind_samples(raws, frame_id):

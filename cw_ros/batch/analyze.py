@@ -23,7 +23,7 @@ import pathlib
 import numpy as np
 
 from cw_ros.bags.reader import BagError, read_messages, require_messages
-from cw_ros.bags.samples import decode_wind_samples, read_raw
+from cw_ros.bags.samples import decode_wind_samples
 from cw_ros.bags.writer import BagWriter, qos
 from cw_ros.warning.chain import StatisticsSettings, build_monitor, build_scheduler
 from cw_ros.messages import (LEVEL_NAMES, as_received, stamp_seconds, statistics_fields,
@@ -34,6 +34,7 @@ from cw_ros.wind.batch_statistics import RecordStatistics, all_accepted
 
 HEARTBEAT_PERIOD = 1.0  # s, wind_warning's default heartbeat_period
 WIND_SAMPLE = "cw_msgs/msg/WindSample"
+MAX_BATCH_SAMPLES = 2_000_000   # one-pass statistics up to this many samples (~0.3 GB)
 
 
 @dataclasses.dataclass
@@ -356,23 +357,23 @@ def _batch_records(bag, by_topic, scheduler, weibull):
     None (and the scheduler untouched) unless the bag reads without damage, every message on
     the site's topics is a WindSample of its anemometer's frame_id and every sample would be
     accepted at the log time it arrives: then the streaming path must count what it rejects,
-    as the nodes do.
+    as the nodes do.  Bags of more than ``MAX_BATCH_SAMPLES`` site samples stream too (the
+    arrays hold about 110 bytes per sample, the raw messages their size).
     """
+    records, order = {}, []
     try:
-        raws = read_raw(bag, topics=None)
+        for message in read_messages(bag, topics=None, deserialize=False):
+            anemometer_id = by_topic.get(_norm(message.topic))
+            if anemometer_id is None:
+                continue
+            if message.msgtype != WIND_SAMPLE or len(order) >= MAX_BATCH_SAMPLES:
+                return None
+            data, log_times = records.setdefault(anemometer_id, ([], []))
+            data.append(message.message)
+            log_times.append(message.log_time)
+            order.append(anemometer_id)
     except BagError:
         return None      # damage: the streaming path reports it (and what decodes) exactly
-    records, order = {}, []
-    for topic, msgtype, log_time, raw in raws:
-        anemometer_id = by_topic.get(_norm(topic))
-        if anemometer_id is None:
-            continue
-        if msgtype != WIND_SAMPLE:
-            return None
-        records.setdefault(anemometer_id, ([], []))
-        records[anemometer_id][0].append(raw)
-        records[anemometer_id][1].append(log_time)
-        order.append(anemometer_id)
     replacements, columns = {}, {}
     for anemometer_id, (data, log_times) in records.items():
         like = scheduler.statistics[anemometer_id]

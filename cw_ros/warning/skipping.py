@@ -308,11 +308,13 @@ class _SpeedLimitBound:
         # of a move inside those cells; the largest over the cells a move crosses)
         table = surface._log[surface.condition_index(bound.condition), ..., int(bound.upper)]
         u, _, a = (np.asarray(x, dtype=float) for x in surface._axes_list)
-        self._u, self._a = u, a
+        self._u, self._a = u.tolist(), a.tolist()
         self._table = table
         self._scans = None    # (step, scan, v0 cell, fraction) of the last step asked for
-        self._slope_u = np.max(np.abs(np.diff(table, axis=0)), axis=(1, 2)) / np.diff(u)
-        self._slope_a = np.max(np.abs(np.diff(table, axis=2)), axis=(0, 1)) / np.diff(a)
+        self._slope_u = (np.max(np.abs(np.diff(table, axis=0)), axis=(1, 2))
+                         / np.diff(u)).tolist()
+        self._slope_a = (np.max(np.abs(np.diff(table, axis=2)), axis=(0, 1))
+                         / np.diff(a)).tolist()
 
     def _scan(self, step):
         """The v0 scan of ``Surface.max_vehicle_speed`` with each point's v0 cell and fraction."""
@@ -326,9 +328,9 @@ class _SpeedLimitBound:
 
     def _slope(self, axis, slopes, x0, x1):
         """The largest cell slope over the cells between ``x0`` and ``x1`` (inside the grid)."""
-        lo = max(int(np.searchsorted(axis, min(x0, x1), side="right")) - 1, 0)
-        hi = min(int(np.searchsorted(axis, max(x0, x1), side="left")), slopes.size)
-        return float(np.max(slopes[lo:max(hi, lo + 1)]))
+        lo = max(bisect.bisect_right(axis, min(x0, x1)) - 1, 0)
+        hi = max(min(bisect.bisect_left(axis, max(x0, x1)), len(slopes)), lo + 1)
+        return slopes[lo] if hi == lo + 1 else max(slopes[lo:hi])
 
     def __getattr__(self, name):
         return getattr(self._surface, name)
