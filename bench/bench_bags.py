@@ -84,7 +84,8 @@ def main():
           f"{len(result.series['time'])} statistics snapshots: {counts['evaluated']} full engine "
           f"evaluations, {counts['skipped']} skipped as repeats; class levels "
           f"{counts['levels_proved']} proved by the bound, {counts['levels_computed']} "
-          "looked up)")
+          f"looked up; speed limits {counts['limits_proved']} proved, "
+          f"{counts['limits_computed']} scanned)")
     if len(sys.argv) <= 1:
         archive()
 

@@ -185,3 +185,36 @@ def test_the_bounds_conversion_to_the_surface_speed_is_the_policys():
                 assert got == pytest.approx(want, rel=1e-14, abs=0.0)
                 checked += 1
     assert checked == 200 * len(site.classes) * len(site.anemometers)
+
+
+def test_the_raw_reads_shortcut_check_only_passes_payloads_rosbags_decodes():
+    # the damage check of a raw read skips rosbags' decode for a payload laid out as a
+    # WindSample to the byte; random corruptions of real payloads: whatever the shortcut
+    # passes must deserialise (the rest is decoded as before)
+    from cw_ros.bags.reader import _wind_sample_decodes
+    from cw_ros.bags.types import typestore
+
+    store = typestore()
+    sample, header = store.types["cw_msgs/msg/WindSample"], store.types["std_msgs/msg/Header"]
+    stamp = store.types["builtin_interfaces/msg/Time"]
+    rng = np.random.default_rng(1)
+    passed = 0
+    for name in ["", "a", "abc", "abcd", "abutment_west", "pier4_mast", "\u00fcmlaut", "x" * 40]:
+        raw = bytes(store.serialize_cdr(sample(header(stamp(sec=5, nanosec=7), name), speed=1.5,
+                                               direction=math.nan, gust=2.0),
+                                        "cw_msgs/msg/WindSample"))
+        assert _wind_sample_decodes(raw), name
+        for _ in range(2000):
+            b = bytearray(raw)
+            kind = rng.integers(0, 3)
+            if kind == 0:
+                b[rng.integers(0, len(b))] = rng.integers(0, 256)
+            elif kind == 1:
+                b = b[:rng.integers(0, len(b))]
+            else:
+                b += bytes(rng.integers(0, 256, rng.integers(1, 8)).astype(np.uint8))
+            if _wind_sample_decodes(bytes(b)):
+                store.deserialize_cdr(bytes(b), "cw_msgs/msg/WindSample")
+                passed += 1
+    assert passed > 1000      # the corruptions that keep the layout (a float, padding)
+    assert not _wind_sample_decodes(b"\x00\x00\x00\x00" + raw[4:])   # big-endian: decoded

@@ -249,7 +249,10 @@ def _mcap_scan(file, store, decoded=None):
                 pass
 
     def decode(channel, data):
-        message = store.deserialize_cdr(bytes(data), _msgtype(scan, channel))
+        msgtype = _msgtype(scan, channel)
+        if decoded is None and msgtype == _WIND_SAMPLE and _wind_sample_decodes(data):
+            return None    # only checked, not kept: the decode is known to succeed
+        message = store.deserialize_cdr(bytes(data), msgtype)
         if decoded is not None:
             if len(decoded) > 10000:   # dropped by a damaged chunk, never asked for
                 decoded.clear()
@@ -258,6 +261,31 @@ def _mcap_scan(file, store, decoded=None):
 
     scan = McapScan(file, cdr_check(decode), on_channel)
     return scan
+
+
+_WIND_SAMPLE = "cw_msgs/msg/WindSample"
+
+
+def _wind_sample_decodes(data):
+    """True when ``data`` is laid out as a little-endian ``cw_msgs/WindSample`` to the byte.
+
+    Header ``00 01 00 00``, a frame_id of length ``L >= 1`` (NUL included) that is UTF-8 and
+    NUL-terminated, padding to 4, three float32 and nothing after them
+    (:mod:`cw_ros.bags.samples`).  Such a payload always deserialises (any 32 bits are a
+    float32), so the damage check of a raw read can skip the decode; anything else (another
+    encoding, a short or long payload) is decoded as before.  False never means "damaged".
+    """
+    if len(data) < 20 or bytes(data[:4]) != b"\x00\x01\x00\x00":
+        return False
+    length = int.from_bytes(data[12:16], "little")
+    body = 12 + length
+    if length < 1 or len(data) != 4 + body + (-body) % 4 + 12 or data[15 + length] != 0:
+        return False
+    try:
+        bytes(data[16:15 + length]).decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return True
 
 
 def _msgtype(scan, channel):
