@@ -39,6 +39,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from cw_ros.wind.rolling import (CrossingsAndGusts, DirectionSums, IntervalCoverage, MovingMean,
+                                 PairTime, RejectionLog, Sample, SpeedMoments, WindowMaximum,
+                                 interval_bin)
 from cw_ros.wind.weibull import RollingHistogram
 
 QUALITY_OK = 0
@@ -47,12 +50,6 @@ QUALITY_STALE = 2
 
 MAX_PLAUSIBLE_SPEED = 113.3     # m/s; highest gust ever measured (Barrow Island, 1996, WMO)
 
-# Log-spaced bins of sample intervals, for the expected sample count in O(1): 8 bins per octave
-# from 1 ms; a ~9 % resolution is ample to tell a full window from a half-empty one.
-_INTERVAL_BASE = 1e-3
-_INTERVAL_BINS_PER_OCTAVE = 8
-_INTERVAL_NBINS = 8 * 28  # up to ~2.7e5 s
-
 REJECTION_REASONS = (
     "stamp_invalid", "stamp_duplicate", "stamp_out_of_order", "stamp_future",
     "speed_invalid", "speed_negative", "speed_implausible", "direction_out_of_range",
@@ -60,16 +57,12 @@ REJECTION_REASONS = (
 )
 
 
-class WindowEntry(NamedTuple):
-    """One accepted sample in the averaging window, with what its eviction must take back."""
+class _WeibullCache(NamedTuple):
+    """The last Weibull fit and the histogram version it was made from."""
 
-    t: float               # stamp, s
-    u: float               # speed, m/s
-    has_direction: bool    # the sample carried a direction
-    sin_part: float        # u sin(direction) (0 without a direction): the circular mean
-    cos_part: float        # u cos(direction)
-    interval_bin: int      # coverage histogram bin of the interval before it (-1: none)
-    pair_dt: float         # interval to its predecessor if they form a pair (else 0), s
+    version: int
+    shape: float
+    scale: float
 
 
 @dataclass(frozen=True)
@@ -126,20 +119,6 @@ def wind_angle(direction_from, bearing):
     return np.arctan2(np.cos(delta), np.sin(delta))
 
 
-def _interval_bin(dt):
-    octaves = math.log2(max(dt, _INTERVAL_BASE) / _INTERVAL_BASE)
-    return min(int(octaves * _INTERVAL_BINS_PER_OCTAVE), _INTERVAL_NBINS - 1)
-
-
-def _interval_bin_centre(idx):
-    return _INTERVAL_BASE * 2.0 ** ((idx + 0.5) / _INTERVAL_BINS_PER_OCTAVE)
-
-
-def _crossing_time(t0, d0, t1, d1):
-    """Linear interpolation of the zero of ``u'`` between (t0, d0) and (t1, d1)."""
-    return t0 + (t1 - t0) * (-d0) / (d1 - d0)
-
-
 class RollingWindStatistics:
     """Rolling statistics of one anemometer; amortised O(1) per sample for any window length.
 
@@ -180,14 +159,22 @@ class RollingWindStatistics:
 
     Notes
     -----
-    Mean and standard deviation follow eq. 2.5-2.6 (``N - 1`` in the std), kept as running sums
-    of ``u - c`` (``c`` a recent speed, against cancellation) that are recomputed from the
-    window after every ``len(window)`` evictions, which bounds rounding drift at O(1) amortised
-    cost.  The window maximum of the gust candidates is a monotonic deque.  The mean direction
-    is the direction of the *speed-weighted* vector mean, ``atan2(sum u sin d, sum u cos d)``:
-    the direction of the mean wind vector, which is what loads a vehicle; calm spells with
-    wandering vanes then do not pull it around.  It is NaN when no sample has a direction or
-    the summed speeds are zero.  See the module docstring for the exact definitions.
+    The statistics are composed of small add/evict estimators (:mod:`cw_ros.wind.rolling`),
+    each over the window's :class:`~cw_ros.wind.rolling.Sample` entries or its own memory:
+    :class:`~cw_ros.wind.rolling.SpeedMoments` (mean and std, eq. 2.5-2.6 with ``N - 1``,
+    running sums of ``u - c`` with ``c`` a speed of the window, against cancellation),
+    :class:`~cw_ros.wind.rolling.DirectionSums` (the *speed-weighted* vector mean direction,
+    ``atan2(sum u sin d, sum u cos d)``: the direction of the mean wind vector, which is what
+    loads a vehicle, so calm spells with wandering vanes do not pull it around; NaN when no
+    sample has a direction or the summed speeds are zero),
+    :class:`~cw_ros.wind.rolling.IntervalCoverage` and :class:`~cw_ros.wind.rolling.PairTime`
+    (coverage), :class:`~cw_ros.wind.rolling.MovingMean` (the 3-s gust),
+    :class:`~cw_ros.wind.rolling.WindowMaximum` (its window maximum, a monotonic deque),
+    :class:`~cw_ros.wind.rolling.CrossingsAndGusts`, :class:`~cw_ros.wind.rolling.RejectionLog`
+    and, over ``weibull_window``, :class:`~cw_ros.wind.weibull.RollingHistogram`.  The running
+    sums are recomputed exactly from the window after every ``len(window)`` evictions, which
+    bounds rounding drift at O(1) amortised cost.  See the module docstring for the exact
+    definitions.
     """
 
     def __init__(self, window=600.0, weibull_window=86400.0, gust_window=3.0, *,
@@ -223,52 +210,43 @@ class RollingWindStatistics:
         self.max_rejection_share = float(max_rejection_share)
         self.weibull_min_samples = weibull_min_samples
 
-        # Window entries: (t, u, u_dir_weight, sin_part, cos_part, interval_bin, pair_dt,
-        # candidate); pair_dt > 0 if the entry closes a pair with its predecessor.
-        self._win = deque()
-        self._ref = 0.0
-        self._su = self._su2 = self._sx = self._sy = self._sdir_u = 0.0
-        self._n_dir = 0
-        self._pair_time = 0.0
-        self._interval_counts = np.zeros(_INTERVAL_NBINS, dtype=np.int64)
-        self._n_intervals = 0
-        self._evictions = 0
-        self._gust_buf = deque()   # (t, u) within gust_window of the newest sample
-        self._gust_sum = 0.0
-        self._gust_evictions = 0
-        self._max_q = deque()      # (t, candidate), candidates strictly decreasing
-        self._ups = deque()        # stamp of the earlier sample of each up-crossing pair
-        self._gusts = deque()      # (stamp of up-crossing pair's earlier sample, amplitude)
-        self._gust_amp_sum = 0.0
-        self._open_gust = None     # [key, start time, amplitude] of the current excursion
-        self._prev = None          # (t, u') of the previous accepted sample
+        self._win = deque()            # Sample entries of the averaging window, oldest first
+        self._evictions = 0            # evictions since the running sums were last re-summed
+        self._moments = SpeedMoments()
+        self._directions = DirectionSums()
+        self._coverage = IntervalCoverage()
+        self._pairs = PairTime()
+        self._gust_mean = MovingMean(self.gust_window)
+        self._gust_max = WindowMaximum()
+        self._crossings = CrossingsAndGusts()
         self._hist = RollingHistogram(self.weibull_window, float(speed_resolution),
                                        self.max_speed)
-        self._fit_cache = (-1, (math.nan, math.nan))
-        self._rejections = deque()  # reference stamps of recent rejections
-        self._rejection_ref = -math.inf
-        self._rejection_counts = dict.fromkeys(REJECTION_REASONS, 0)
-        self.rejected_count = 0
-        self.last_rejection = ""
+        self._fit_cache = _WeibullCache(-1, math.nan, math.nan)
+        self._rejections = RejectionLog(self.window, REJECTION_REASONS)
         self.stamp = math.nan
 
     # ------------------------------------------------------------------ input checks
     @property
+    def rejected_count(self):
+        """Rejected samples since start."""
+        return self._rejections.total
+
+    @property
+    def last_rejection(self):
+        """What was wrong with the last rejected sample ("" if none was)."""
+        return self._rejections.last_message
+
+    @property
     def rejection_counts(self):
         """Rejections since start, per reason (a copy; keys in ``REJECTION_REASONS``)."""
-        return dict(self._rejection_counts)
+        return dict(self._rejections.counts)
 
     def _reject(self, reason, message, now):
-        self._rejection_counts[reason] += 1
-        self.rejected_count += 1
-        self.last_rejection = message
+        # reference time: the newest accepted stamp or now, whichever is later (-inf: neither)
         ref = self.stamp if math.isfinite(self.stamp) else -math.inf
         if now is not None and math.isfinite(now):
             ref = max(ref, now)
-        self._rejection_ref = max(self._rejection_ref, ref)
-        self._rejections.append(self._rejection_ref)
-        while self._rejections[0] <= self._rejection_ref - self.window:  # bounded memory
-            self._rejections.popleft()
+        self._rejections.add(reason, message, ref)
         return False
 
     def reject_identity(self, frame_id, expected, now=None):
@@ -336,114 +314,56 @@ class RollingWindStatistics:
         self.stamp = t
         self._evict(cutoff)
 
-        # 3-s moving mean ending at this sample
-        self._gust_buf.append((t, u))
-        self._gust_sum += u
-        while self._gust_buf[0][0] <= t - self.gust_window:
-            self._gust_sum -= self._gust_buf.popleft()[1]
-            self._gust_evictions += 1
-            if self._gust_evictions >= len(self._gust_buf):
-                self._gust_sum = math.fsum(x for _, x in self._gust_buf)
-                self._gust_evictions = 0
+        gust_mean = self._gust_mean.add(t, u)   # 3-s moving mean ending at this sample
         if math.isfinite(gust):
-            candidate = max(gust, u)
+            self._gust_max.add(t, max(gust, u))
         elif fast:
-            candidate = self._gust_sum / len(self._gust_buf)
-        else:
-            candidate = math.nan
-        if not math.isnan(candidate):
-            while self._max_q and self._max_q[-1][1] <= candidate:
-                self._max_q.pop()
-            self._max_q.append((t, candidate))
+            self._gust_max.add(t, gust_mean)
 
+        win = self._win
         has_dir = not math.isnan(direction)
-        sin_part = u * math.sin(direction) if has_dir else 0.0
-        cos_part = u * math.cos(direction) if has_dir else 0.0
-        ibin = _interval_bin(dt) if math.isfinite(dt) else -1
-        pair_dt = dt if (fast and self._win) else 0.0  # predecessor still in the window
-        if not self._win:
-            self._ref = u
-            self._evictions = 0
-        self._win.append(WindowEntry(t, u, has_dir, sin_part, cos_part, ibin, pair_dt))
-        d = u - self._ref
-        self._su += d
-        self._su2 += d * d
-        if has_dir:
-            self._n_dir += 1
-            self._sx += sin_part
-            self._sy += cos_part
-            self._sdir_u += u
-        if ibin >= 0:
-            self._interval_counts[ibin] += 1
-            self._n_intervals += 1
-        self._pair_time += pair_dt
+        entry = Sample(t, u, has_dir,
+                       u * math.sin(direction) if has_dir else 0.0,
+                       u * math.cos(direction) if has_dir else 0.0,
+                       interval_bin(dt) if math.isfinite(dt) else -1,
+                       dt if (fast and win) else 0.0)  # a pair: its predecessor is in the window
+        win.append(entry)
+        moments = self._moments
+        moments.add(entry)
+        self._directions.add(entry)
+        self._coverage.add(entry)
+        self._pairs.add(entry)
 
         # u' relative to the trailing mean at this sample's time; crossings and gusts
-        u_dev = u - self._mean()
-        if pair_dt > 0.0:
-            t0, d0 = self._prev
-            if d0 < 0.0 <= u_dev:
-                self._ups.append(t0)
-                self._open_gust = [t0, _crossing_time(t0, d0, t, u_dev), u_dev]
-            elif self._open_gust is not None:
-                if d0 >= 0.0 > u_dev:
-                    key, start, amp = self._open_gust
-                    self._open_gust = None
-                    if key > cutoff:
-                        self._gusts.append((key, amp))
-                        self._gust_amp_sum += amp
-                else:
-                    self._open_gust[2] = max(self._open_gust[2], u_dev)
-        else:
-            self._open_gust = None  # a gap or a slow sample breaks the excursion
-        self._prev = (t, u_dev)
+        self._crossings.add(t, u - moments.mean(), entry.pair_dt > 0.0, cutoff)
         self._hist.add(t, u)
 
     def _evict(self, cutoff):
         win = self._win
-        while win and win[0].t <= cutoff:
-            _, u, has_dir, sin_part, cos_part, ibin, _ = win.popleft()
-            d = u - self._ref
-            self._su -= d
-            self._su2 -= d * d
-            if has_dir:
-                self._n_dir -= 1
-                self._sx -= sin_part
-                self._sy -= cos_part
-                self._sdir_u -= u
-            if ibin >= 0:
-                self._interval_counts[ibin] -= 1
-                self._n_intervals -= 1
-            if win:  # the pair (evicted, new oldest) leaves with its earlier sample
-                self._pair_time -= win[0].pair_dt
-            self._evictions += 1
-        if self._evictions and self._evictions >= len(win):
-            self._resum()
-        while self._max_q and self._max_q[0][0] <= cutoff:
-            self._max_q.popleft()
-        while self._ups and self._ups[0] <= cutoff:
-            self._ups.popleft()
-        while self._gusts and self._gusts[0][0] <= cutoff:
-            self._gust_amp_sum -= self._gusts.popleft()[1]
-        if not self._gusts:
-            self._gust_amp_sum = 0.0
+        if win and win[0].stamp <= cutoff:
+            moments, directions, coverage, pairs = (self._moments, self._directions,
+                                                    self._coverage, self._pairs)
+            while win and win[0].stamp <= cutoff:
+                entry = win.popleft()
+                moments.evict(entry)
+                directions.evict(entry)
+                coverage.evict(entry)
+                if win:  # the pair (evicted, new oldest) leaves with its earlier sample
+                    pairs.evict(win[0])
+                self._evictions += 1
+            if self._evictions >= len(win):
+                self._resum()
+        self._gust_max.evict_until(cutoff)
+        self._crossings.evict_until(cutoff)
 
     def _resum(self):
         """Recompute the running sums from the window (bounds rounding drift; O(1) amortised)."""
         win = self._win
         self._evictions = 0
-        self._ref = win[0].u if win else 0.0
-        d = [e.u - self._ref for e in win]
-        self._su = math.fsum(d)
-        self._su2 = math.fsum(x * x for x in d)
-        self._sx = math.fsum(e.sin_part for e in win)
-        self._sy = math.fsum(e.cos_part for e in win)
-        self._sdir_u = math.fsum(e.u for e in win if e.has_direction)
-        self._pair_time = math.fsum(e.pair_dt for e in list(win)[1:])
-        self._gust_amp_sum = math.fsum(a for _, a in self._gusts)
-
-    def _mean(self):
-        return self._ref + self._su / len(self._win)
+        self._moments.resum(win)
+        self._directions.resum(win)
+        self._pairs.resum(win)
+        self._crossings.resum()
 
     # ------------------------------------------------------------------ results
     def weibull(self):
@@ -453,27 +373,24 @@ class RollingWindStatistics:
         (a few Newton steps over the occupied bins) is paid per snapshot, not per sample.
         """
         version = self._hist.version
-        if self._fit_cache[0] != version:
-            fit = (self._hist.fit() if len(self._hist) >= self.weibull_min_samples
-                   else (math.nan, math.nan))
-            self._fit_cache = (version, fit)
-        return self._fit_cache[1]
+        if self._fit_cache.version != version:
+            shape, scale = (self._hist.fit() if len(self._hist) >= self.weibull_min_samples
+                            else (math.nan, math.nan))
+            self._fit_cache = _WeibullCache(version, shape, scale)
+        return self._fit_cache.shape, self._fit_cache.scale
 
     def quality(self, now=None):
         """0 OK, 1 DEGRADED (thin window or many rejections), 2 STALE (no recent sample)."""
         n = len(self._win)
         if n == 0 or (now is not None and not now - self.stamp <= self.stale_after):
             return QUALITY_STALE
-        if self._n_intervals == 0:
+        if self._coverage.n == 0:
             return QUALITY_DEGRADED  # one sample: no rate to judge the coverage by
-        half = (self._n_intervals + 1) // 2
-        idx = int(np.searchsorted(np.cumsum(self._interval_counts), half))
-        expected = self.window / _interval_bin_centre(idx)
+        expected = self.window / self._coverage.median_interval()
         if n < self.min_coverage * expected:
             return QUALITY_DEGRADED
         ref = self.stamp if now is None else max(self.stamp, now)
-        while self._rejections and self._rejections[0] <= ref - self.window:
-            self._rejections.popleft()
+        self._rejections.evict_until(ref - self.window)
         n_rej = len(self._rejections)
         if n_rej > self.max_rejection_share * (n + n_rej):
             return QUALITY_DEGRADED
@@ -494,25 +411,21 @@ class RollingWindStatistics:
             return WindSnapshot(QUALITY_STALE, self.window, 0, self.rejected_count, nan, nan,
                                 nan, nan, nan, nan, nan, shape, scale, nan, nan, nan,
                                 self.stamp)
-        mean = self._mean()
-        std = nan
-        if n >= 2:
-            var = (self._su2 - self._su * self._su / n) / (n - 1)  # eq. 2.6
-            std = math.sqrt(max(var, 0.0))
-        span = self._win[-1].t - self._win[0].t
-        fast_enough = self._pair_time > 0.0 and self._pair_time >= 0.5 * span
+        mean = self._moments.mean()
+        std = self._moments.std()
+        span = self._win[-1].stamp - self._win[0].stamp
+        pair_time = self._pairs.total
+        fast_enough = pair_time > 0.0 and pair_time >= 0.5 * span
         ti = std / mean if (fast_enough and mean > 0) else nan
-        max_gust = self._max_q[0][1] if self._max_q else nan
+        max_gust = self._gust_max.maximum()
         gust_factor = max_gust / mean if mean > 0 else nan
-        direction = nan
-        if self._n_dir and self._sdir_u > 1e-9 * self._n_dir:  # not calm
-            direction = math.atan2(self._sx, self._sy) % (2.0 * math.pi)
+        direction = self._directions.mean_direction()
         angle = float(wind_angle(direction, self.bearing))
         rate = duration = nan
         if fast_enough:
-            rate = len(self._ups) / self._pair_time
+            rate = self._crossings.up_crossings() / pair_time
             duration = 1.0 / (2.0 * rate) if rate > 0 else nan  # eq. 2.79
-        amplitude = self._gust_amp_sum / len(self._gusts) if self._gusts else nan
+        amplitude = self._crossings.mean_amplitude()
         return WindSnapshot(self.quality(now), self.window, n, self.rejected_count, mean, std,
                             ti, max_gust, gust_factor, direction, angle, shape, scale, rate,
                             duration, amplitude, self.stamp)

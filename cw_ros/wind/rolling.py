@@ -1,0 +1,374 @@
+"""Add/evict estimators over a trailing time window: the parts of ``RollingWindStatistics``.
+
+:class:`cw_ros.wind.statistics.RollingWindStatistics` keeps the accepted samples of its
+averaging window as :class:`Sample` entries in one deque and hands each entry to the
+estimators below as it enters (``add``) and as it leaves (``evict``); the estimators that
+keep their own, shorter or event-keyed, memory (the 3-s moving mean, the window maximum of the
+gust candidates, the crossings and gusts, the rejections) are trimmed with ``evict_until``.
+Each costs O(1) amortised per sample.  The definitions (what a pair, a gust, a candidate is)
+are in :mod:`cw_ros.wind.statistics`.
+
+Running float sums drift by rounding as values are added and taken back; the estimators that
+keep them re-sum exactly (``math.fsum``) from the entries they hold when the owner calls
+``resum`` -- after as many evictions as the window holds entries, so the cost stays O(1)
+amortised and the drift bounded.
+"""
+
+import math
+from collections import deque
+from typing import NamedTuple
+
+import numpy as np
+
+# Log-spaced bins of sample intervals, for the expected sample count in O(1): 8 bins per octave
+# from 1 ms; a ~9 % resolution is ample to tell a full window from a half-empty one.
+INTERVAL_BASE = 1e-3
+INTERVAL_BINS_PER_OCTAVE = 8
+INTERVAL_NBINS = 8 * 28  # up to ~2.7e5 s
+
+
+class Sample(NamedTuple):
+    """One accepted sample in the averaging window, with what its eviction must take back."""
+
+    stamp: float           # s
+    speed: float           # m/s
+    has_direction: bool    # the sample carried a direction
+    sin_part: float        # u sin(direction) (0 without a direction): the vector mean
+    cos_part: float        # u cos(direction)
+    interval_bin: int      # coverage histogram bin of the interval before it (-1: none)
+    pair_dt: float         # interval to its predecessor if they form a pair (else 0), s
+
+
+def interval_bin(dt):
+    """Bin of a sample interval ``dt`` (s) in the coverage histogram (8 per octave from 1 ms)."""
+    octaves = math.log2(max(dt, INTERVAL_BASE) / INTERVAL_BASE)
+    return min(int(octaves * INTERVAL_BINS_PER_OCTAVE), INTERVAL_NBINS - 1)
+
+
+def interval_bin_centre(idx):
+    """Geometric centre of coverage bin ``idx``, s."""
+    return INTERVAL_BASE * 2.0 ** ((idx + 0.5) / INTERVAL_BINS_PER_OCTAVE)
+
+
+class SpeedMoments:
+    """Mean and sample standard deviation of the window's speeds (eq. 2.5-2.6).
+
+    Running sums of ``u - ref`` and ``(u - ref)^2`` with ``ref`` the first speed after the
+    window was empty (or the oldest speed at the last re-sum): shifting by a speed of the
+    window keeps ``sum d^2 - (sum d)^2 / n`` free of the cancellation of raw sums at high
+    mean speeds.
+    """
+
+    __slots__ = ("n", "ref", "sum", "sum_sq")
+
+    def __init__(self):
+        self.n = 0
+        self.ref = 0.0
+        self.sum = self.sum_sq = 0.0
+
+    def add(self, entry):
+        """Add a :class:`Sample` entering the window."""
+        if self.n == 0:
+            self.ref = entry.speed
+        self.n += 1
+        d = entry.speed - self.ref
+        self.sum += d
+        self.sum_sq += d * d
+
+    def evict(self, entry):
+        """Take back a :class:`Sample` leaving the window."""
+        self.n -= 1
+        d = entry.speed - self.ref
+        self.sum -= d
+        self.sum_sq -= d * d
+
+    def resum(self, window):
+        """Recompute the sums exactly from the window's entries, shifted by its oldest speed."""
+        self.ref = window[0].speed if window else 0.0
+        d = [e.speed - self.ref for e in window]
+        self.sum = math.fsum(d)
+        self.sum_sq = math.fsum(x * x for x in d)
+
+    def mean(self):
+        """Mean speed (eq. 2.5), m/s; the window must not be empty."""
+        return self.ref + self.sum / self.n
+
+    def std(self):
+        """Sample standard deviation (eq. 2.6, ``N - 1``), m/s; NaN below two samples."""
+        n = self.n
+        if n < 2:
+            return math.nan
+        var = (self.sum_sq - self.sum * self.sum / n) / (n - 1)
+        return math.sqrt(max(var, 0.0))
+
+
+class DirectionSums:
+    """The speed-weighted vector mean direction of the samples that carry a direction.
+
+    ``atan2(sum u sin d, sum u cos d)``: the direction of the mean wind vector, which is what
+    loads a vehicle; calm spells with a wandering vane then do not pull it around.
+    """
+
+    __slots__ = ("n", "sin_sum", "cos_sum", "speed_sum")
+
+    def __init__(self):
+        self.n = 0
+        self.sin_sum = self.cos_sum = self.speed_sum = 0.0
+
+    def add(self, entry):
+        """Add a :class:`Sample` entering the window."""
+        if entry.has_direction:
+            self.n += 1
+            self.sin_sum += entry.sin_part
+            self.cos_sum += entry.cos_part
+            self.speed_sum += entry.speed
+
+    def evict(self, entry):
+        """Take back a :class:`Sample` leaving the window."""
+        if entry.has_direction:
+            self.n -= 1
+            self.sin_sum -= entry.sin_part
+            self.cos_sum -= entry.cos_part
+            self.speed_sum -= entry.speed
+
+    def resum(self, window):
+        """Recompute the sums exactly from the window's entries."""
+        self.sin_sum = math.fsum(e.sin_part for e in window)
+        self.cos_sum = math.fsum(e.cos_part for e in window)
+        self.speed_sum = math.fsum(e.speed for e in window if e.has_direction)
+
+    def mean_direction(self):
+        """Direction FROM, rad in ``[0, 2 pi)``; NaN without directions or in a calm."""
+        if self.n and self.speed_sum > 1e-9 * self.n:  # not calm
+            return math.atan2(self.sin_sum, self.cos_sum) % (2.0 * math.pi)
+        return math.nan
+
+
+class IntervalCoverage:
+    """Histogram of the sample intervals in the window, for the expected sample count.
+
+    The median interval ``dt_med`` of the window gives the count a full window would hold,
+    ``window / dt_med``, in O(number of bins) without sorting.
+    """
+
+    __slots__ = ("counts", "n")
+
+    def __init__(self):
+        self.counts = np.zeros(INTERVAL_NBINS, dtype=np.int64)
+        self.n = 0
+
+    def add(self, entry):
+        """Add a :class:`Sample` entering the window."""
+        if entry.interval_bin >= 0:
+            self.counts[entry.interval_bin] += 1
+            self.n += 1
+
+    def evict(self, entry):
+        """Take back a :class:`Sample` leaving the window."""
+        if entry.interval_bin >= 0:
+            self.counts[entry.interval_bin] -= 1
+            self.n -= 1
+
+    def median_interval(self):
+        """Centre of the bin that holds the median interval, s; the histogram must not be empty."""
+        half = (self.n + 1) // 2
+        return interval_bin_centre(int(np.searchsorted(np.cumsum(self.counts), half)))
+
+
+class PairTime:
+    """Total duration of the window's pairs (two consecutive samples, the later one fast).
+
+    A pair's interval is carried by its later sample (``Sample.pair_dt``) and leaves the window
+    with its earlier sample: :meth:`evict` takes the window's new oldest entry, whose pair with
+    the evicted one has gone.
+    """
+
+    __slots__ = ("total",)
+
+    def __init__(self):
+        self.total = 0.0
+
+    def add(self, entry):
+        """Add a :class:`Sample` entering the window (its pair, if it closes one)."""
+        self.total += entry.pair_dt
+
+    def evict(self, new_oldest):
+        """Take back the pair of ``new_oldest`` with the sample just evicted before it."""
+        self.total -= new_oldest.pair_dt
+
+    def resum(self, window):
+        """Recompute the total exactly from the window's pairs (the oldest entry has none)."""
+        self.total = math.fsum(e.pair_dt for e in list(window)[1:])
+
+
+class MovingMean:
+    """Moving mean over ``duration`` seconds ending at the newest value (the WMO 3-s gust).
+
+    Holds the values with ``t_i - duration < t <= t_newest``; a running sum, re-summed after
+    as many evictions as it holds values.
+    """
+
+    __slots__ = ("duration", "_stamps", "_values", "_sum", "_evictions")
+
+    def __init__(self, duration):
+        self.duration = duration
+        self._stamps = deque()
+        self._values = deque()
+        self._sum = 0.0
+        self._evictions = 0
+
+    def add(self, t, value):
+        """Add ``value`` at ``t`` (newer than the last), evict the old ones; return the mean."""
+        stamps, values = self._stamps, self._values
+        stamps.append(t)
+        values.append(value)
+        self._sum += value
+        cutoff = t - self.duration
+        while stamps[0] <= cutoff:
+            stamps.popleft()
+            self._sum -= values.popleft()
+            self._evictions += 1
+            if self._evictions >= len(values):
+                self._sum = math.fsum(values)
+                self._evictions = 0
+        return self._sum / len(values)
+
+
+class WindowMaximum:
+    """Maximum of values over a trailing time window: a monotonic deque (values decreasing)."""
+
+    __slots__ = ("_stamps", "_values")
+
+    def __init__(self):
+        self._stamps = deque()
+        self._values = deque()
+
+    def add(self, t, value):
+        """Add ``value`` at ``t`` (newer than the last); the smaller ones before it go."""
+        stamps, values = self._stamps, self._values
+        while values and values[-1] <= value:
+            values.pop()
+            stamps.pop()
+        stamps.append(t)
+        values.append(value)
+
+    def evict_until(self, cutoff):
+        """Drop the values stamped at or before ``cutoff``."""
+        stamps = self._stamps
+        while stamps and stamps[0] <= cutoff:
+            stamps.popleft()
+            self._values.popleft()
+
+    def maximum(self):
+        """The largest value in the window; NaN when there is none."""
+        return self._values[0] if self._values else math.nan
+
+
+class Gust(NamedTuple):
+    """A completed gust: the stamp of its up-crossing pair's earlier sample and its amplitude."""
+
+    key: float          # s; the gust belongs to the window while this stamp does
+    amplitude: float    # largest u' of the excursion (eq. 2.75's A), m/s
+
+
+class CrossingsAndGusts:
+    """Zero up-crossings of ``u'`` and the gusts between up- and down-crossings (section 2.4).
+
+    :meth:`add` takes each accepted sample's deviation ``u'`` and whether it closes a pair with
+    the previous accepted sample: crossings are only counted, and excursions only followed,
+    across pairs; a gap or a slow sample ends the open excursion without a gust.  Crossings
+    and gusts are keyed by the stamp of the up-crossing pair's earlier sample and leave with it
+    (:meth:`evict_until`).  The amplitude sum is re-summed by the owner (:meth:`resum`) with
+    the window's other sums.
+    """
+
+    __slots__ = ("_prev_stamp", "_prev_dev", "_open_key", "_open_amplitude", "_ups", "_gusts",
+                 "_amplitude_sum")
+
+    def __init__(self):
+        self._prev_stamp = self._prev_dev = math.nan   # the previous accepted sample's (t, u')
+        self._open_key = None        # key of the open excursion (None: none open)
+        self._open_amplitude = 0.0   # its largest u' so far
+        self._ups = deque()          # keys of the up-crossings
+        self._gusts = deque()        # completed Gust entries
+        self._amplitude_sum = 0.0
+
+    def add(self, t, deviation, paired, cutoff):
+        """Follow ``u'`` to the sample at ``t``; a gust completes only if its key > ``cutoff``."""
+        if paired:
+            t0, d0 = self._prev_stamp, self._prev_dev
+            if d0 < 0.0 <= deviation:
+                self._ups.append(t0)
+                self._open_key, self._open_amplitude = t0, deviation
+            elif self._open_key is not None:
+                if d0 >= 0.0 > deviation:
+                    key, amplitude = self._open_key, self._open_amplitude
+                    self._open_key = None
+                    if key > cutoff:
+                        self._gusts.append(Gust(key, amplitude))
+                        self._amplitude_sum += amplitude
+                else:
+                    self._open_amplitude = max(self._open_amplitude, deviation)
+        else:
+            self._open_key = None   # a gap or a slow sample breaks the excursion
+        self._prev_stamp, self._prev_dev = t, deviation
+
+    def evict_until(self, cutoff):
+        """Drop the crossings and gusts keyed at or before ``cutoff``."""
+        ups, gusts = self._ups, self._gusts
+        while ups and ups[0] <= cutoff:
+            ups.popleft()
+        while gusts and gusts[0].key <= cutoff:
+            self._amplitude_sum -= gusts.popleft().amplitude
+        if not gusts:
+            self._amplitude_sum = 0.0
+
+    def resum(self):
+        """Recompute the amplitude sum exactly from the window's gusts."""
+        self._amplitude_sum = math.fsum(g.amplitude for g in self._gusts)
+
+    def up_crossings(self):
+        """Number of zero up-crossings in the window."""
+        return len(self._ups)
+
+    def mean_amplitude(self):
+        """Mean amplitude of the window's completed gusts, m/s; NaN without one."""
+        return self._amplitude_sum / len(self._gusts) if self._gusts else math.nan
+
+
+class RejectionLog:
+    """Rejected samples: counts per reason since start and the recent ones over a window.
+
+    Each rejection is stamped with a reference time that never goes back (the newest accepted
+    stamp or ``now``, whichever is later, and at least the previous reference), so the recent
+    count needs no sorting; it is trimmed to ``window`` on every rejection (bounded memory)
+    and by :meth:`evict_until`.
+    """
+
+    __slots__ = ("window", "counts", "total", "last_message", "_refs", "_ref")
+
+    def __init__(self, window, reasons):
+        self.window = window
+        self.counts = dict.fromkeys(reasons, 0)
+        self.total = 0
+        self.last_message = ""
+        self._refs = deque()
+        self._ref = -math.inf
+
+    def add(self, reason, message, ref):
+        """Count a rejection for ``reason`` at reference time ``ref`` (s; -inf: none known)."""
+        self.counts[reason] += 1
+        self.total += 1
+        self.last_message = message
+        self._ref = max(self._ref, ref)
+        self._refs.append(self._ref)
+        self.evict_until(self._ref - self.window)
+
+    def evict_until(self, cutoff):
+        """Forget the rejections referenced at or before ``cutoff``."""
+        refs = self._refs
+        while refs and refs[0] <= cutoff:
+            refs.popleft()
+
+    def __len__(self):
+        return len(self._refs)
