@@ -67,13 +67,18 @@ class SpeedMoments:
         self.sum = self.sum_sq = 0.0
 
     def add(self, entry):
-        """Add a :class:`Sample` entering the window."""
+        """Add a :class:`Sample` entering the window; return its deviation ``u'`` from the mean.
+
+        ``u' = u - u0`` with ``u0`` the mean of the window that now ends at this sample.
+        """
+        u = entry.speed
         if self.n == 0:
-            self.ref = entry.speed
+            self.ref = u
         self.n += 1
-        d = entry.speed - self.ref
+        d = u - self.ref
         self.sum += d
         self.sum_sq += d * d
+        return u - (self.ref + self.sum / self.n)
 
     def evict(self, entry):
         """Take back a :class:`Sample` leaving the window."""
@@ -144,61 +149,47 @@ class DirectionSums:
         return math.nan
 
 
-class IntervalCoverage:
-    """Histogram of the sample intervals in the window, for the expected sample count.
+class Coverage:
+    """How well the window's samples cover it: their intervals and the time spanned by pairs.
 
-    The median interval ``dt_med`` of the window gives the count a full window would hold,
-    ``window / dt_med``, in O(number of bins) without sorting.
+    - A histogram of the sample intervals: the median interval ``dt_med`` gives the count a
+      full window would hold, ``window / dt_med``, in O(number of bins) without sorting.
+    - The total duration of the window's pairs (two consecutive samples, the later one fast):
+      a pair's interval is carried by its later sample (``Sample.pair_dt``) and leaves the
+      window with its earlier sample, so :meth:`evict` also takes the window's new oldest
+      entry, whose pair with the evicted one has gone.
     """
 
-    __slots__ = ("counts", "n")
+    __slots__ = ("counts", "n", "pair_time")
 
     def __init__(self):
         self.counts = np.zeros(INTERVAL_NBINS, dtype=np.int64)
-        self.n = 0
+        self.n = 0                # intervals in the histogram
+        self.pair_time = 0.0      # s
 
     def add(self, entry):
-        """Add a :class:`Sample` entering the window."""
+        """Add a :class:`Sample` entering the window (its interval, and its pair if any)."""
         if entry.interval_bin >= 0:
             self.counts[entry.interval_bin] += 1
             self.n += 1
+        self.pair_time += entry.pair_dt
 
-    def evict(self, entry):
-        """Take back a :class:`Sample` leaving the window."""
+    def evict(self, entry, new_oldest):
+        """Take back ``entry``, leaving the window, and its pair with ``new_oldest`` (or None)."""
         if entry.interval_bin >= 0:
             self.counts[entry.interval_bin] -= 1
             self.n -= 1
+        if new_oldest is not None:
+            self.pair_time -= new_oldest.pair_dt
+
+    def resum(self, window):
+        """Recompute the pair time exactly from the window (the oldest entry has no pair)."""
+        self.pair_time = math.fsum(e.pair_dt for e in list(window)[1:])
 
     def median_interval(self):
         """Centre of the bin that holds the median interval, s; the histogram must not be empty."""
         half = (self.n + 1) // 2
         return interval_bin_centre(int(np.searchsorted(np.cumsum(self.counts), half)))
-
-
-class PairTime:
-    """Total duration of the window's pairs (two consecutive samples, the later one fast).
-
-    A pair's interval is carried by its later sample (``Sample.pair_dt``) and leaves the window
-    with its earlier sample: :meth:`evict` takes the window's new oldest entry, whose pair with
-    the evicted one has gone.
-    """
-
-    __slots__ = ("total",)
-
-    def __init__(self):
-        self.total = 0.0
-
-    def add(self, entry):
-        """Add a :class:`Sample` entering the window (its pair, if it closes one)."""
-        self.total += entry.pair_dt
-
-    def evict(self, new_oldest):
-        """Take back the pair of ``new_oldest`` with the sample just evicted before it."""
-        self.total -= new_oldest.pair_dt
-
-    def resum(self, window):
-        """Recompute the total exactly from the window's pairs (the oldest entry has none)."""
-        self.total = math.fsum(e.pair_dt for e in list(window)[1:])
 
 
 class MovingMean:
@@ -294,7 +285,12 @@ class CrossingsAndGusts:
         self._amplitude_sum = 0.0
 
     def add(self, t, deviation, paired, cutoff):
-        """Follow ``u'`` to the sample at ``t``; a gust completes only if its key > ``cutoff``."""
+        """Slide the window to ``t - window = cutoff`` and follow ``u'`` to the sample at ``t``.
+
+        Crossings and gusts keyed at or before ``cutoff`` are dropped first; a gust that
+        completes now counts only if its key is after ``cutoff``.
+        """
+        self.evict_until(cutoff)
         if paired:
             t0, d0 = self._prev_stamp, self._prev_dev
             if d0 < 0.0 <= deviation:

@@ -39,9 +39,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from cw_ros.wind.rolling import (CrossingsAndGusts, DirectionSums, IntervalCoverage, MovingMean,
-                                 PairTime, RejectionLog, Sample, SpeedMoments, WindowMaximum,
-                                 interval_bin)
+from cw_ros.wind.rolling import (Coverage, CrossingsAndGusts, DirectionSums, MovingMean,
+                                 RejectionLog, Sample, SpeedMoments, WindowMaximum, interval_bin)
 from cw_ros.wind.weibull import RollingHistogram
 
 QUALITY_OK = 0
@@ -167,8 +166,8 @@ class RollingWindStatistics:
     ``atan2(sum u sin d, sum u cos d)``: the direction of the mean wind vector, which is what
     loads a vehicle, so calm spells with wandering vanes do not pull it around; NaN when no
     sample has a direction or the summed speeds are zero),
-    :class:`~cw_ros.wind.rolling.IntervalCoverage` and :class:`~cw_ros.wind.rolling.PairTime`
-    (coverage), :class:`~cw_ros.wind.rolling.MovingMean` (the 3-s gust),
+    :class:`~cw_ros.wind.rolling.Coverage` (sample intervals and pair time),
+    :class:`~cw_ros.wind.rolling.MovingMean` (the 3-s gust),
     :class:`~cw_ros.wind.rolling.WindowMaximum` (its window maximum, a monotonic deque),
     :class:`~cw_ros.wind.rolling.CrossingsAndGusts`, :class:`~cw_ros.wind.rolling.RejectionLog`
     and, over ``weibull_window``, :class:`~cw_ros.wind.weibull.RollingHistogram`.  The running
@@ -214,8 +213,7 @@ class RollingWindStatistics:
         self._evictions = 0            # evictions since the running sums were last re-summed
         self._moments = SpeedMoments()
         self._directions = DirectionSums()
-        self._coverage = IntervalCoverage()
-        self._pairs = PairTime()
+        self._coverage = Coverage()
         self._gust_mean = MovingMean(self.gust_window)
         self._gust_max = WindowMaximum()
         self._crossings = CrossingsAndGusts()
@@ -328,33 +326,26 @@ class RollingWindStatistics:
                        interval_bin(dt) if math.isfinite(dt) else -1,
                        dt if (fast and win) else 0.0)  # a pair: its predecessor is in the window
         win.append(entry)
-        moments = self._moments
-        moments.add(entry)
+        deviation = self._moments.add(entry)   # u' against the trailing mean at this time
         self._directions.add(entry)
         self._coverage.add(entry)
-        self._pairs.add(entry)
-
-        # u' relative to the trailing mean at this sample's time; crossings and gusts
-        self._crossings.add(t, u - moments.mean(), entry.pair_dt > 0.0, cutoff)
+        self._crossings.add(t, deviation, entry.pair_dt > 0.0, cutoff)
         self._hist.add(t, u)
 
     def _evict(self, cutoff):
         win = self._win
         if win and win[0].stamp <= cutoff:
-            moments, directions, coverage, pairs = (self._moments, self._directions,
-                                                    self._coverage, self._pairs)
+            moments, directions, coverage = self._moments, self._directions, self._coverage
             while win and win[0].stamp <= cutoff:
                 entry = win.popleft()
                 moments.evict(entry)
                 directions.evict(entry)
-                coverage.evict(entry)
-                if win:  # the pair (evicted, new oldest) leaves with its earlier sample
-                    pairs.evict(win[0])
+                # the pair (evicted, new oldest) leaves with its earlier sample
+                coverage.evict(entry, win[0] if win else None)
                 self._evictions += 1
             if self._evictions >= len(win):
                 self._resum()
-        self._gust_max.evict_until(cutoff)
-        self._crossings.evict_until(cutoff)
+        self._gust_max.evict_until(cutoff)   # (the crossings slide in their own add)
 
     def _resum(self):
         """Recompute the running sums from the window (bounds rounding drift; O(1) amortised)."""
@@ -362,7 +353,7 @@ class RollingWindStatistics:
         self._evictions = 0
         self._moments.resum(win)
         self._directions.resum(win)
-        self._pairs.resum(win)
+        self._coverage.resum(win)
         self._crossings.resum()
 
     # ------------------------------------------------------------------ results
@@ -414,7 +405,7 @@ class RollingWindStatistics:
         mean = self._moments.mean()
         std = self._moments.std()
         span = self._win[-1].stamp - self._win[0].stamp
-        pair_time = self._pairs.total
+        pair_time = self._coverage.pair_time
         fast_enough = pair_time > 0.0 and pair_time >= 0.5 * span
         ti = std / mean if (fast_enough and mean > 0) else nan
         max_gust = self._gust_max.maximum()
