@@ -338,6 +338,18 @@ def test_bad_samples_are_rejected_counted_and_named(sample, reason, field):
     assert stats_.update(3.0, 6.0)  # and it keeps going
 
 
+def test_a_rejection_before_any_sample_and_without_now_is_counted():
+    # (until ea5e359 this raised IndexError: the reference time was -inf and the trim of the
+    # recent rejections emptied its deque and then looked at its first element)
+    stats_ = RollingWindStatistics()
+    assert stats_.update(math.nan, 5.0) is False
+    assert stats_.reject_identity("other", "mine") is False
+    assert stats_.rejection_counts["stamp_invalid"] == 1
+    assert stats_.rejection_counts["frame_id_mismatch"] == 1
+    assert stats_.snapshot().rejected_count == 2
+    assert stats_.update(1.0, 5.0)
+
+
 def test_unknown_direction_and_missing_gust_are_accepted():
     stats_ = RollingWindStatistics()
     assert stats_.update(1.0, 5.0, direction=math.nan, gust=math.nan)
