@@ -1,14 +1,17 @@
 """Per-sample cost and memory of cw_ros.wind.statistics.RollingWindStatistics.
 
 Prints, for 1, 10 and 20 Hz and a 600-s or a 24-h Weibull window (and a 24-h averaging
-window at 1 Hz), the steady-state cost of one ``update`` (window full, evicting), of one
-``snapshot``, and per sample with one snapshot per 1-s publication period.  The baseline is what
-a user would write (``RunningSums``: running sums over deques for mean, std and the 3-s gust,
-``scipy.stats.weibull_min.fit`` over the Weibull window once per period), run in the same
-process and timed alike (best of blocks).  Then the memory held by one sensor with a 24-h
-Weibull window at 10 Hz (tracemalloc).
+window at 1 Hz), the steady-state cost of one ``update`` (window full, evicting; best of 20
+blocks of 1000) and of one ``snapshot`` (best of 20), and the cost per sample of what a
+statistics publisher does: ``rate`` updates and one statistics message per 1-s publication
+period.  The baseline is what a user would write (``RunningSums``: running sums over deques for
+mean, std and the 3-s gust with a monotonic deque for its maximum, and
+``scipy.stats.weibull_min.fit`` over the Weibull window once per period, not per sample).  Both
+sides are run in the same process on the same stream and timed alike by :func:`period_cost`:
+the best of ``BLOCKS`` blocks of ``PERIODS`` whole publication periods each (the windows full
+and evicting before the first block).  Then the memory held by one sensor with a 24-h Weibull
+window at 10 Hz (tracemalloc).
 
-cw_ros: best of 20 blocks of 1000 updates; baseline: best of 3 blocks of one period each.
 Run: ``.venv/bin/python bench/bench_statistics.py`` (a few minutes).
 """
 
@@ -26,6 +29,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # run from
 from cw_ros.wind.statistics import RollingWindStatistics  # noqa: E402
 
 STEADY = 20000  # timed updates once the windows are full
+BLOCKS = 5      # period_cost: best of this many blocks ...
+PERIODS = 5     # ... of this many 1-s publication periods each
 
 
 def stream(rate, n, seed=0):
@@ -37,8 +42,9 @@ def stream(rate, n, seed=0):
 
 
 def rolling_cost(rate, window, weibull_window):
+    """Steady-state cost of one ``update`` and of one ``snapshot`` (best of 20 each)."""
     fill = int(max(window, weibull_window) * rate) + 1
-    t, u, d = stream(rate, fill + STEADY)
+    t, u, d = stream(rate, fill + STEADY + 20)
     s = RollingWindStatistics(window=window, weibull_window=weibull_window)
     upd = s.update
     for i in range(fill):
@@ -52,31 +58,41 @@ def rolling_cost(rate, window, weibull_window):
         for i in range(start, start + chunk):
             upd(t[i], u[i], d[i])
         per_update = min(per_update, (time.perf_counter() - t0) / chunk)
-    t0 = time.perf_counter()
-    for i in range(20):
-        upd(t[fill + STEADY - 1] + (i + 1) / rate, 12.0, 4.0)
-        s.snapshot(now=t[-1])
-    per_snapshot = (time.perf_counter() - t0) / 20
-    return per_update, per_snapshot, len(s._win), len(s._hist)
+    per_snapshot = math.inf
+    for i in range(fill + STEADY, fill + STEADY + 20):
+        upd(t[i], u[i], d[i])               # a new sample: the Weibull fit is redone
+        t0 = time.perf_counter()
+        s.snapshot(now=t[i])
+        per_snapshot = min(per_snapshot, time.perf_counter() - t0)
+    return per_update, per_snapshot, s.snapshot().sample_count, len(s._hist)
+
+
+class CwRos:
+    """``RollingWindStatistics`` behind the interface :func:`period_cost` drives."""
+
+    def __init__(self, window, weibull_window):
+        self.stats = RollingWindStatistics(window=window, weibull_window=weibull_window)
+        self.update = self.stats.update
+
+    def message(self, now):
+        return self.stats.snapshot(now=now)
 
 
 class RunningSums:
-    """The baseline a user would write: running sums over deques, refit once per period.
+    """The baseline a user would write: running sums over deques, a Weibull refit per message.
 
     Mean and standard deviation from running sums over the averaging window (eq. 2.5-2.6), the
     3-s moving-mean gust from a running sum and its maximum over the window from a monotonic
     deque, and the Weibull fit by ``scipy.stats.weibull_min.fit(floc=0)`` over the Weibull
-    window once per 1-s publication period (not per sample) -- the statistics a
+    window in :meth:`message`, once per publication period (not per sample) -- the statistics a
     ``WindStatistics`` message needs.
     """
 
-    def __init__(self, window, weibull_window, rate, gust_window=3.0, period=1.0):
+    def __init__(self, window, weibull_window, gust_window=3.0):
         from collections import deque
         self.window, self.weibull_window, self.gust_window = window, weibull_window, gust_window
         self.win, self.gust, self.gust_max, self.wb = deque(), deque(), deque(), deque()
         self.su = self.su2 = self.sg = 0.0
-        self.every, self.count = max(1, int(round(rate * period))), 0
-        self.fit = (math.nan, math.nan)
 
     def update(self, t, u, d):
         self.win.append((t, u))
@@ -99,34 +115,40 @@ class RunningSums:
         self.wb.append((t, u))
         while self.wb[0][0] <= t - self.weibull_window:
             self.wb.popleft()
-        self.count += 1
-        if self.count % self.every == 0:   # a statistics message: mean, std, gust, Weibull
-            n = len(self.win)
-            mean = self.su / n
-            std = math.sqrt(max((self.su2 - self.su * mean) / (n - 1), 0.0))
-            speeds = np.fromiter((x for _, x in self.wb), float, len(self.wb))
-            shape, _, scale = stats.weibull_min.fit(np.maximum(speeds, 1e-3), floc=0)
-            self.fit = (mean, std, self.gust_max[0][1], shape, scale)
+
+    def message(self, now):
+        """A statistics message: mean, std, gust, Weibull (refit now)."""
+        n = len(self.win)
+        mean = self.su / n
+        std = math.sqrt(max((self.su2 - self.su * mean) / (n - 1), 0.0))
+        speeds = np.fromiter((x for _, x in self.wb), float, len(self.wb))
+        shape, _, scale = stats.weibull_min.fit(np.maximum(speeds, 1e-3), floc=0)
+        return mean, std, self.gust_max[0][1], shape, scale
 
 
-def baseline_cost(rate, window, weibull_window, blocks=3):
-    """Per-sample cost of :class:`RunningSums`, timed like ``rolling_cost``: the best of
-    ``blocks`` blocks, each exactly one publication period of samples (one refit each)."""
+def period_cost(make, rate, window, weibull_window, blocks=BLOCKS, periods=PERIODS):
+    """Per-sample cost of a statistics publisher made by ``make(window, weibull_window)``.
+
+    Its windows are filled (and evicting) first; then each block is ``periods`` publication
+    periods of 1 s, each ``rate`` updates followed by one ``message``; the best block's time
+    over its sample count.  The same stream and the same loop for every publisher.
+    """
     fill = int(max(window, weibull_window) * rate) + 1
-    chunk = max(1, int(round(rate)))
-    t, u, d = stream(rate, fill + blocks * chunk)
-    b = RunningSums(window, weibull_window, rate)
-    every, b.every = b.every, fill + 1          # fill the windows without refitting
+    per_period = max(1, int(round(rate)))
+    t, u, d = stream(rate, fill + blocks * periods * per_period)
+    p = make(window, weibull_window)
+    upd, message = p.update, p.message
     for i in range(fill):
-        b.update(t[i], u[i], d[i])
-    b.every, b.count = every, 0
+        upd(t[i], u[i], d[i])
     best = math.inf
-    for c in range(blocks):
-        start = fill + c * chunk
+    for b in range(blocks):
         t0 = time.perf_counter()
-        for i in range(start, start + chunk):
-            b.update(t[i], u[i], d[i])
-        best = min(best, (time.perf_counter() - t0) / chunk)
+        for k in range(periods):
+            start = fill + (b * periods + k) * per_period
+            for i in range(start, start + per_period):
+                upd(t[i], u[i], d[i])
+            message(t[start + per_period - 1])
+        best = min(best, (time.perf_counter() - t0) / (periods * per_period))
     return best
 
 
@@ -146,17 +168,18 @@ def memory_per_sensor(rate=10.0, weibull_window=86400.0, window=600.0):
 def main():
     cases = [(rate, 600.0, wb) for rate in (1.0, 10.0, 20.0) for wb in (600.0, 86400.0)]
     cases.append((1.0, 86400.0, 86400.0))
-    print("RollingWindStatistics: steady-state cost per sample (window full, evicting)")
+    print("RollingWindStatistics: steady-state cost (windows full, evicting)")
+    print("update, snapshot: best of 20; per sample: rate updates + one statistics message per "
+          f"1-s period, best of {BLOCKS} blocks of {PERIODS} periods, the same loop for cw_ros "
+          "and the baseline")
     print("baseline: running sums over deques, scipy Weibull refit once per 1-s period "
-          "(RunningSums); both the best of their timed blocks")
-    print("per sample: update plus one snapshot (a WindStatistics message) per 1-s period, "
-          "on both sides")
+          "(RunningSums)")
     print(f"{'rate':>6} {'window':>8} {'weibull':>8} {'in window':>10} {'in weibull':>11} "
           f"{'update':>10} {'snapshot':>10} {'per sample':>11} {'baseline':>11} {'ratio':>8}")
     for rate, window, wb in cases:
         per_update, per_snap, n_win, n_wb = rolling_cost(rate, window, wb)
-        ours = per_update + per_snap / rate
-        base = baseline_cost(rate, window, wb)
+        ours = period_cost(CwRos, rate, window, wb)
+        base = period_cost(RunningSums, rate, window, wb)
         print(f"{rate:5.0f}Hz {window:7.0f}s {wb:7.0f}s {n_win:10d} {n_wb:11d} "
               f"{per_update * 1e6:8.2f}us {per_snap * 1e3:8.3f}ms {ours * 1e6:9.1f}us "
               f"{base * 1e6:9.1f}us {base / ours:7.1f}x")

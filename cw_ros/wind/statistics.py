@@ -18,7 +18,7 @@ Definitions (the tests recompute each of them slowly from the raw samples):
 - A sample is *fast* when it follows the previous accepted sample by at most ``gust_window``
   seconds; a *pair* is two consecutive accepted samples, the later one fast.  Zero up-crossings
   of ``u'`` and gusts are only taken from pairs, and a pair belongs to the window while its
-  earlier sample does.  Crossing times are interpolated linearly inside the pair.
+  earlier sample does.
 - A *gust* is the maximal positive excursion of ``u'`` between an up-crossing and the next
   down-crossing (section 2.4); it counts once complete, if its up-crossing pair is still in
   the window.  Its amplitude is the largest ``u'`` in the excursion (eq. 2.75's ``A``).
