@@ -8,9 +8,9 @@ period.  The baseline is what a user would write (``RunningSums``: running sums 
 mean, std and the 3-s gust with a monotonic deque for its maximum, and
 ``scipy.stats.weibull_min.fit`` over the Weibull window once per period, not per sample).  Both
 sides are run in the same process on the same stream and timed alike by :func:`period_cost`:
-the best of ``BLOCKS`` blocks of ``PERIODS`` whole publication periods each (the windows full
-and evicting before the first block).  Then the memory held by one sensor with a 24-h Weibull
-window at 10 Hz (tracemalloc).
+the best of blocks of ``PERIODS`` whole publication periods each (at least ``BLOCKS`` blocks and
+``MIN_TIMED`` seconds of them; the windows full and evicting before the first block).  Then
+the memory held by one sensor with a 24-h Weibull window at 10 Hz (tracemalloc).
 
 Run: ``.venv/bin/python bench/bench_statistics.py`` (a few minutes).
 """
@@ -29,8 +29,10 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # run from
 from cw_ros.wind.statistics import RollingWindStatistics  # noqa: E402
 
 STEADY = 20000  # timed updates once the windows are full
-BLOCKS = 5      # period_cost: best of this many blocks ...
-PERIODS = 5     # ... of this many 1-s publication periods each
+PERIODS = 5     # period_cost: blocks of this many 1-s publication periods, the best of
+BLOCKS = 5      # at least this many blocks and
+MIN_TIMED = 2.0  # at least this many seconds of them (the machine is shared), but
+MAX_BLOCKS = 200  # at most this many
 
 
 def stream(rate, n, seed=0):
@@ -126,29 +128,34 @@ class RunningSums:
         return mean, std, self.gust_max[0][1], shape, scale
 
 
-def period_cost(make, rate, window, weibull_window, blocks=BLOCKS, periods=PERIODS):
+def period_cost(make, rate, window, weibull_window, periods=PERIODS):
     """Per-sample cost of a statistics publisher made by ``make(window, weibull_window)``.
 
     Its windows are filled (and evicting) first; then each block is ``periods`` publication
-    periods of 1 s, each ``rate`` updates followed by one ``message``; the best block's time
-    over its sample count.  The same stream and the same loop for every publisher.
+    periods of 1 s, each ``rate`` updates followed by one ``message``; blocks run until there
+    are ``BLOCKS`` of them and ``MIN_TIMED`` seconds of them (at most ``MAX_BLOCKS``), and the
+    best block's time over its sample count is the cost.  The same stream, loop and rule for
+    every publisher.
     """
     fill = int(max(window, weibull_window) * rate) + 1
     per_period = max(1, int(round(rate)))
-    t, u, d = stream(rate, fill + blocks * periods * per_period)
+    t, u, d = stream(rate, fill + MAX_BLOCKS * periods * per_period)
     p = make(window, weibull_window)
     upd, message = p.update, p.message
     for i in range(fill):
         upd(t[i], u[i], d[i])
-    best = math.inf
-    for b in range(blocks):
+    best, spent, b = math.inf, 0.0, 0
+    while b < MAX_BLOCKS and (b < BLOCKS or spent < MIN_TIMED):
         t0 = time.perf_counter()
         for k in range(periods):
             start = fill + (b * periods + k) * per_period
             for i in range(start, start + per_period):
                 upd(t[i], u[i], d[i])
             message(t[start + per_period - 1])
-        best = min(best, (time.perf_counter() - t0) / (periods * per_period))
+        elapsed = time.perf_counter() - t0
+        best = min(best, elapsed / (periods * per_period))
+        spent += elapsed
+        b += 1
     return best
 
 
@@ -170,8 +177,9 @@ def main():
     cases.append((1.0, 86400.0, 86400.0))
     print("RollingWindStatistics: steady-state cost (windows full, evicting)")
     print("update, snapshot: best of 20; per sample: rate updates + one statistics message per "
-          f"1-s period, best of {BLOCKS} blocks of {PERIODS} periods, the same loop for cw_ros "
-          "and the baseline")
+          f"1-s period, best block of {PERIODS} periods (at least {BLOCKS} blocks and "
+          f"{MIN_TIMED:.0f} s of them, at most {MAX_BLOCKS}), the same loop for cw_ros and the "
+          "baseline")
     print("baseline: running sums over deques, scipy Weibull refit once per 1-s period "
           "(RunningSums)")
     print(f"{'rate':>6} {'window':>8} {'weibull':>8} {'in window':>10} {'in weibull':>11} "
