@@ -12,6 +12,11 @@ the best of blocks of ``PERIODS`` whole publication periods each (at least ``BLO
 ``MIN_TIMED`` seconds of them; the windows full and evicting before the first block).  Then
 the memory held by one sensor with a 24-h Weibull window at 10 Hz (tracemalloc).
 
+Times are CPU time of the benchmark's thread (``time.thread_time``), both sides single-threaded:
+on the shared machine a wall-clock block longer than a scheduler slice (a 24-h scipy refit,
+0.2-1 s) always includes the time other processes ran, which no best-of removes and which
+inflated the baseline's cost (and the ratio) several times over at a load of 8-13.
+
 Run: ``.venv/bin/python bench/bench_statistics.py`` (a few minutes).
 """
 
@@ -51,21 +56,21 @@ def rolling_cost(rate, window, weibull_window):
     upd = s.update
     for i in range(fill):
         upd(t[i], u[i], d[i])
-    # best of 20 blocks: the machine is shared, the minimum is the cost without interference
+    # best of 20 blocks: the machine is shared, the minimum is the cost with least interference
     chunk = STEADY // 20
     per_update = math.inf
     for c in range(20):
         start = fill + c * chunk
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         for i in range(start, start + chunk):
             upd(t[i], u[i], d[i])
-        per_update = min(per_update, (time.perf_counter() - t0) / chunk)
+        per_update = min(per_update, (time.thread_time() - t0) / chunk)
     per_snapshot = math.inf
     for i in range(fill + STEADY, fill + STEADY + 20):
         upd(t[i], u[i], d[i])               # a new sample: the Weibull fit is redone
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         s.snapshot(now=t[i])
-        per_snapshot = min(per_snapshot, time.perf_counter() - t0)
+        per_snapshot = min(per_snapshot, time.thread_time() - t0)
     return per_update, per_snapshot, s.snapshot().sample_count, len(s._hist)
 
 
@@ -146,13 +151,13 @@ def period_cost(make, rate, window, weibull_window, periods=PERIODS):
         upd(t[i], u[i], d[i])
     best, spent, b = math.inf, 0.0, 0
     while b < MAX_BLOCKS and (b < BLOCKS or spent < MIN_TIMED):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         for k in range(periods):
             start = fill + (b * periods + k) * per_period
             for i in range(start, start + per_period):
                 upd(t[i], u[i], d[i])
             message(t[start + per_period - 1])
-        elapsed = time.perf_counter() - t0
+        elapsed = time.thread_time() - t0
         best = min(best, elapsed / (periods * per_period))
         spent += elapsed
         b += 1
