@@ -136,13 +136,19 @@ def test_window_maximum_is_the_largest_value_stamped_after_the_cutoff():
     rng = np.random.default_rng(5)
     t = np.cumsum(rng.uniform(0.1, 2.0, 2000))
     v = rng.uniform(0.0, 10.0, t.size).round(1)   # ties
-    wm = WindowMaximum()
+    v[rng.random(t.size) < 0.3] = math.nan        # samples that offer no candidate
+    wm, apart = WindowMaximum(), WindowMaximum()
     assert math.isnan(wm.maximum())
     for i in range(t.size):
         cutoff = float(t[i]) - 20.0
-        wm.evict_until(cutoff)
-        wm.add(float(t[i]), float(v[i]))
-        assert wm.maximum() == v[: i + 1][t[: i + 1] > cutoff].max()
+        wm.add(float(t[i]), float(v[i]), cutoff)   # slides, then adds
+        apart.evict_until(cutoff)
+        if not math.isnan(v[i]):
+            apart.add(float(t[i]), float(v[i]))
+        inside = v[: i + 1][(t[: i + 1] > cutoff) & ~np.isnan(v[: i + 1])]
+        want = inside.max() if inside.size else math.nan
+        for est in (wm, apart):
+            assert est.maximum() == want or (math.isnan(want) and math.isnan(est.maximum()))
 
 
 def test_crossings_count_up_crossings_and_gusts_with_their_amplitudes():

@@ -234,14 +234,22 @@ class WindowMaximum:
         self._stamps = deque()
         self._values = deque()
 
-    def add(self, t, value):
-        """Add ``value`` at ``t`` (newer than the last); the smaller ones before it go."""
+    def add(self, t, value, cutoff=-math.inf):
+        """Drop the values stamped at or before ``cutoff``, then add ``value`` at ``t``.
+
+        ``t`` is newer than the last stamp; the smaller values before it go.  NaN adds nothing
+        (a sample that offers no candidate still slides the window).
+        """
         stamps, values = self._stamps, self._values
-        while values and values[-1] <= value:
-            values.pop()
-            stamps.pop()
-        stamps.append(t)
-        values.append(value)
+        while stamps and stamps[0] <= cutoff:
+            stamps.popleft()
+            values.popleft()
+        if value == value:   # not NaN
+            while values and values[-1] <= value:
+                values.pop()
+                stamps.pop()
+            stamps.append(t)
+            values.append(value)
 
     def evict_until(self, cutoff):
         """Drop the values stamped at or before ``cutoff``."""

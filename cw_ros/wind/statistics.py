@@ -313,10 +313,9 @@ class RollingWindStatistics:
         self._evict(cutoff)
 
         gust_mean = self._gust_mean.add(t, u)   # 3-s moving mean ending at this sample
-        if math.isfinite(gust):
-            self._gust_max.add(t, max(gust, u))
-        elif fast:
-            self._gust_max.add(t, gust_mean)
+        # the gust candidate (module docstring); the window maximum slides to the cutoff
+        self._gust_max.add(t, max(gust, u) if math.isfinite(gust) else
+                           gust_mean if fast else math.nan, cutoff)
 
         win = self._win
         has_dir = not math.isnan(direction)
@@ -345,7 +344,7 @@ class RollingWindStatistics:
                 self._evictions += 1
             if self._evictions >= len(win):
                 self._resum()
-        self._gust_max.evict_until(cutoff)   # (the crossings slide in their own add)
+        # (the gust maximum and the crossings slide to the cutoff in their own add)
 
     def _resum(self):
         """Recompute the running sums from the window (bounds rounding drift; O(1) amortised)."""
