@@ -4,7 +4,8 @@
 averaging window as :class:`Sample` entries in one deque and hands each entry to the
 estimators below as it enters (``add``) and as it leaves (``evict``); the estimators that
 keep their own, shorter or event-keyed, memory (the 3-s moving mean, the window maximum of the
-gust candidates, the crossings and gusts, the rejections) are trimmed with ``evict_until``.
+gust candidates, the crossings and gusts, the rejections) are trimmed with ``evict_until`` or
+slide to the window's cutoff in their own ``add``.
 Each costs O(1) amortised per sample.  The definitions (what a pair, a gust, a candidate is)
 are in :mod:`cw_ros.wind.statistics`.
 
