@@ -34,10 +34,10 @@ import math
 import numpy as np
 from numba import njit
 
+from cw_ros.wind.rolling import (INTERVAL_BASE, INTERVAL_BINS_PER_OCTAVE, INTERVAL_NBINS,
+                                 interval_bin_centre)
 from cw_ros.wind.statistics import (MAX_PLAUSIBLE_SPEED, QUALITY_DEGRADED, QUALITY_OK,
-                                    QUALITY_STALE, WindSnapshot, _INTERVAL_BASE,
-                                    _INTERVAL_BINS_PER_OCTAVE, _INTERVAL_NBINS,
-                                    _interval_bin_centre, wind_angle)
+                                    QUALITY_STALE, WindSnapshot, wind_angle)
 from cw_ros.wind.weibull import ZERO_SPEED_REPLACEMENT, _weibull_mle
 
 # columns of the per-sample output of record_statistics
@@ -102,7 +102,7 @@ def _kernel(t, u, direction, gust, window, gust_window, weibull_window, resoluti
     ibin = np.empty(n_samples, dtype=np.int64)
     pair_dt = np.empty(n_samples)
     cand = np.empty(n_samples)
-    interval_counts = np.zeros(_INTERVAL_NBINS, dtype=np.int64)
+    interval_counts = np.zeros(INTERVAL_NBINS, dtype=np.int64)
     q = np.empty(n_samples, dtype=np.int64)           # max_q: sample indices
     q_head = q_tail = 0
     ups = np.empty(n_samples)                         # stamps of up-crossing pairs
@@ -206,10 +206,10 @@ def _kernel(t, u, direction, gust, window, gust_window, weibull_window, resoluti
         sin_part[i] = ui * math.sin(di) if hd else 0.0
         cos_part[i] = ui * math.cos(di) if hd else 0.0
         if math.isfinite(dt):
-            x = dt if not (_INTERVAL_BASE > dt) else _INTERVAL_BASE
-            octaves = math.log2(x / _INTERVAL_BASE)
-            b = int(octaves * _INTERVAL_BINS_PER_OCTAVE)
-            ibin[i] = b if b < _INTERVAL_NBINS - 1 else _INTERVAL_NBINS - 1
+            x = dt if not (INTERVAL_BASE > dt) else INTERVAL_BASE
+            octaves = math.log2(x / INTERVAL_BASE)
+            b = int(octaves * INTERVAL_BINS_PER_OCTAVE)
+            ibin[i] = b if b < INTERVAL_NBINS - 1 else INTERVAL_NBINS - 1
         else:
             ibin[i] = -1
         pair_dt[i] = dt if (fast and lo < i) else 0.0
@@ -300,7 +300,7 @@ def _kernel(t, u, direction, gust, window, gust_window, weibull_window, resoluti
             out[i, EXPECTED] = window / centres[idx]
 
 
-_CENTRES = np.array([_interval_bin_centre(k) for k in range(_INTERVAL_NBINS)])
+_CENTRES = np.array([interval_bin_centre(k) for k in range(INTERVAL_NBINS)])
 
 
 def all_accepted(t, speed, direction, gust, now=None, *, future_tolerance=1.0,
