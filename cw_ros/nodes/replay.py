@@ -23,10 +23,13 @@ import time
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 
+from cw_ros.bags.lockstep import Lockstep
 from cw_ros.bags.reader import BagDamaged, BagError, read_messages, topics
 from cw_ros.bags.replay import Pacer, ReplayOptions, select
+from cw_ros.messages import stamp_seconds
 from cw_ros.nodes.common import seconds_to_stamp
 
 _RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE,
@@ -74,15 +77,21 @@ def build_parser():
                              "subscriber (messages sent before discovery would be lost)")
     parser.add_argument("--lockstep", default=None, metavar="TOPIC",
                         help="pace by what the chain has processed: before each message, wait "
-                             "until a cw_msgs/WindStatistics on TOPIC is stamped within "
-                             "--lockstep-lag of the previous message (tests, and replays as fast "
-                             "as the chain keeps up, whatever the machine's speed)")
+                             "until the cw_msgs/WindStatistics on TOPIC of EVERY anemometer "
+                             "(header.frame_id) are stamped within --lockstep-lag of the "
+                             "previous message, or of that anemometer's newest sample played "
+                             "when it fell silent; an anemometer counts once replay has played "
+                             "its samples and the chain has reported on it, before that any "
+                             "statistics count (tests, and replays as fast as the chain keeps "
+                             "up, whatever the machine's speed)")
     parser.add_argument("--lockstep-lag", type=float, default=2.0, metavar="S",
                         help="s of bag time the clock may lead the chain's statistics "
                              "(default 2; below the site's stale_after)")
     parser.add_argument("--lockstep-timeout", type=float, default=10.0, metavar="S",
-                        help="wall seconds to wait at most per message (a chain that emits "
-                             "nothing, e.g. in a gap of every sensor, does not stall the replay)")
+                        help="wall seconds to wait at most per message (a dead chain does not "
+                             "stall the replay); an anemometer whose statistics did not move "
+                             "during a wait that timed out is not waited for again until they "
+                             "catch up (default 10)")
     return parser
 
 
@@ -112,13 +121,14 @@ class Player:
     def __init__(self, node, bag, options, clock_hz=100.0, publish_clock=True, lockstep=None,
                  lockstep_lag=2.0, lockstep_timeout=10.0):
         self.node, self.bag, self.options = node, bag, options
-        self.lockstep_lag, self.lockstep_timeout = float(lockstep_lag), float(lockstep_timeout)
-        self.processed = -float("inf")   # newest statistics stamp seen on the lockstep topic
+        self.lockstep_timeout = float(lockstep_timeout)
         self.publish_retries = 0         # publishes refused by the middleware and retried
-        self.lockstep = None
+        self.lockstep = None             # the per-anemometer rule (cw_ros.bags.lockstep)
+        self._samples = {}               # bag topic -> WindSample class, when in lockstep
         if lockstep:
             from cw_msgs.msg import WindStatistics
-            self.lockstep = node.create_subscription(
+            self.lockstep = Lockstep(lockstep_lag)
+            self._lockstep_subscription = node.create_subscription(
                 WindStatistics, lockstep, self._on_processed,
                 QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE))
         self.publishers = {}
@@ -137,6 +147,8 @@ class Player:
             node.get_logger().info(f"{info.name}: {info.msgtype}")
             self.publishers[info.name] = node.create_publisher(
                 cls, options.target(info.name), recorded_qos(info.offered_qos_profiles))
+            if self.lockstep is not None and info.msgtype == "cw_msgs/msg/WindSample":
+                self._samples[info.name] = cls
         self.clock = node.create_publisher(Clock, "/clock", 10) if publish_clock else None
         self.clock_period = 1.0 / clock_hz
         self.published = 0
@@ -166,16 +178,42 @@ class Player:
         self._stop.set()
 
     def _on_processed(self, msg):
-        self.processed = max(self.processed, msg.header.stamp.sec + msg.header.stamp.nanosec
-                             * 1e-9)
+        self.lockstep.on_statistics(msg.header.frame_id, stamp_seconds(msg.header.stamp))
+
+    def _fed(self, message):
+        """Lockstep: note the anemometer and stamp of a WindSample about to be published."""
+        cls = self._samples.get(message.topic)
+        if cls is not None:
+            try:   # the recorded CDR bytes; about 40 us a message, only in lockstep
+                header = deserialize_message(message.message, cls).header
+            except Exception:   # not decodable: the chain cannot use it either
+                return
+            self.lockstep.on_sample(header.frame_id, stamp_seconds(header.stamp))
 
     def _wait_for_chain(self, log_time_ns):
-        """Lockstep: spin until the chain's statistics reach ``log_time - lag`` (or timeout)."""
-        target = log_time_ns * 1e-9 - self.lockstep_lag
+        """Lockstep: spin until every known anemometer's statistics reached its target.
+
+        The rule is :class:`cw_ros.bags.lockstep.Lockstep`'s; at most ``lockstep_timeout`` wall
+        seconds, after which the anemometers whose statistics did not move are excused.
+        """
+        clock = log_time_ns * 1e-9
+        late = self.lockstep.behind(clock)
+        if not late:
+            return
+        before = dict(self.lockstep.processed)
         deadline = time.monotonic() + self.lockstep_timeout
-        while self.processed < target and time.monotonic() < deadline \
-                and not self._stop.is_set():
+        while late and not self._stop.is_set():
+            if time.monotonic() >= deadline:
+                excused = self.lockstep.timed_out(late, before)
+                self.node.get_logger().warn(
+                    f"lockstep: waited {self.lockstep_timeout:g} s for the statistics of "
+                    f"{', '.join(late)} to reach the clock "
+                    + (f"; {', '.join(excused)} did not move and are not waited for until they "
+                       "catch up" if excused else "(chain slow or dead)"),
+                    throttle_duration_sec=5.0)
+                return
             rclpy.spin_once(self.node, timeout_sec=0.005)
+            late = self.lockstep.behind(clock)
 
     def _publish_clock(self, log_time_ns):
         if self.clock is not None:
@@ -201,6 +239,8 @@ class Player:
                 if self._stop.is_set():
                     return
                 self._publish_clock(log_time)
+                if self.lockstep is not None:
+                    self._fed(message)
                 self._publish(publisher, message)  # the recorded CDR bytes
                 self.published += 1
                 last = log_time
@@ -272,9 +312,11 @@ def main(args=None):
             player.wait_for_subscribers(cli.wait_for_subscribers)
         player.run()
         player.flush()
+        timeouts = player.lockstep.timeouts if player.lockstep is not None else 0
         node.get_logger().info(f"done: {player.published} messages"
                                + (f" ({player.publish_retries} publishes retried after the "
-                                  "middleware refused them)" if player.publish_retries else ""))
+                                  "middleware refused them)" if player.publish_retries else "")
+                               + (f" ({timeouts} lockstep waits timed out)" if timeouts else ""))
     except BagDamaged as exc:
         if player is not None:
             player.flush()   # what was played reaches the subscribers before the exit
