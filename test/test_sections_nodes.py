@@ -21,7 +21,7 @@ T0 = 1_800_000_000.0
 SITE = ROOT / "config" / "sites" / "demo_viaduct_sections.yaml"
 WEST, PIER = "abutment_west", "pier4_mast"
 CLASSES = ["car", "van", "truck"]
-STALE = 60.0
+STALE = 15.0        # s: the longest stale limit of the shipped sectioned site
 
 
 def _stamp(msg):
@@ -35,12 +35,13 @@ def write_sectioned_site(path):
                            "surface": str(ROOT / "config" / "surfaces" / f"{n}.npz")}
                        for n in CLASSES}
     for a in site["anemometers"]:
-        a.pop("stale_after", None)
         a["topic"] = f"/t/wind/{a['id']}"
-    # 60 s: the lockstep keeps the clock within 7 s of the statistics, but the chain may
-    # still hold samples in its queue behind the newest clock; 60 s of simulated time is far
-    # beyond that (test_nodes' level test does the same), and the sensor loss is still seen
-    site.update(stale_after=STALE, hold_time=300.0, fail_safe_recovery=0.0)
+    # the shipped stale limits (10 s, the western sensor 15 s): the driver keeps the clock
+    # within lag + 1 = 8 s of EVERY played sensor's statistics (it once gated on one sensor
+    # only, and with 10 s the other was seen STALE about 1 run in 10; 60 s hid that)
+    assert site["stale_after"] == 10.0 and STALE >= max(
+        a.get("stale_after", 0.0) for a in site["anemometers"])
+    site.update(hold_time=300.0, fail_safe_recovery=0.0)
     path.write_text(yaml.safe_dump(site, sort_keys=False))
     return path
 
@@ -61,6 +62,7 @@ class TwoSensorDriver:
                      for a in (WEST, PIER)}
         self.warnings, self.diagnostics = [], []
         self.latest = {}   # anemometer -> stamp of its newest statistics
+        self.first = self.previous = None   # first and newest sample time played
         node.create_subscription(WindWarning, "wind_warning", self.warnings.append, reliable)
         node.create_subscription(WindStatistics, "wind_statistics", self._statistics, reliable)
         node.create_subscription(DiagnosticArray, "/diagnostics", self.diagnostics.append, 100)
@@ -82,17 +84,25 @@ class TwoSensorDriver:
         msg.clock.sec, msg.clock.nanosec = int(t), int(round((t % 1) * 1e9)) % 1_000_000_000
         self.clock.publish(msg)
 
+    def slowest(self, sensors):
+        """The oldest newest-statistics stamp among ``sensors``."""
+        return min(self.latest.get(name, -math.inf) for name in sensors)
+
     def play(self, times, speeds, direction, sensors, lag=7.0, period=5.0, rate=400.0):
         """One sample per sensor in ``sensors`` per time; never more than ``lag`` s ahead of
-        the statistics of ``sensors[-1]`` (see ``test_nodes.Driver.play``)."""
-        gate = sensors[-1]
-        begin, previous, first = time.monotonic(), None, times[0]
+        the statistics of ANY of ``sensors`` (per sensor, as ``replay --lockstep``; see
+        ``test_nodes.Driver.play``).  A sensor not in ``sensors`` is silent: not waited for."""
+        # statistics exist from one period after the first sample of the run (not of this call:
+        # a later call is gated from its first sample on)
+        self.first = times[0] if self.first is None else self.first
+        begin, previous, first = time.monotonic(), self.previous, self.first
         for i, (t, u) in enumerate(zip(times, speeds)):
             if previous is not None and previous - lag >= first + period and \
-                    self.latest.get(gate, -math.inf) < previous - lag:
+                    self.slowest(sensors) < previous - lag:
                 ok = self.peer.spin_until(
-                    lambda p=previous: self.latest.get(gate, -math.inf) >= p - lag, 120.0)
-                assert ok, f"the chain did not process the samples up to {previous}"
+                    lambda p=previous: self.slowest(sensors) >= p - lag, 120.0)
+                assert ok, (f"the chain did not process the samples up to {previous}",
+                            self.latest)
             self.tick(t)
             for k, name in enumerate(sensors):
                 msg = self.WindSample()
@@ -101,7 +111,7 @@ class TwoSensorDriver:
                 msg.header.frame_id = name
                 msg.speed, msg.direction, msg.gust = float(u[k]), float(direction), math.nan
                 self.pubs[name].publish(msg)
-            previous = t
+            previous = self.previous = t
             if i % 20 == 19:
                 self.peer.spin_once_nowait()
             while time.monotonic() < begin + (i + 1) / rate:
@@ -137,6 +147,13 @@ def test_one_sensor_lost_is_covered_and_flagged_both_lost_is_fail_safe(tmp_path,
             both = drv.warning_after(t1[-1] - 6)
             assert not both.fail_safe, both.vehicles[0].reason
             assert all("DEGRADED" not in v.reason for v in both.vehicles)
+            # nor at any time once the 10-min window is full: a sensor whose statistics lagged
+            # the clock by more than its stale limit would show here (DEGRADED or fail-safe)
+            steady = [w for w in drv.warnings if T0 + 620.0 <= _stamp(w) <= t1[-1]]
+            assert steady, "no warnings in the steady stretch"
+            for w in steady:
+                assert not w.fail_safe and all("DEGRADED" not in v.reason for v in w.vehicles), (
+                    _stamp(w) - T0, w.vehicles[0].reason)
             before = {v.vehicle_class: v.level for v in both.vehicles}
             assert max(before.values()) >= 1, before   # a wind that sets some level
             # 2. the western sensor falls silent; the pier's keeps reporting the same wind
