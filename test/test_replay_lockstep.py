@@ -175,3 +175,12 @@ def test_a_silent_anemometer_or_a_loop_does_not_stall_the_replay(ros_workspace, 
         assert relay.newest[B] > T0 + silent_since + 10.0, relay.newest
     finally:
         stop(chain)
+
+
+@pytest.mark.parametrize("option, value", [("--lockstep-lag", "-1"), ("--lockstep-lag", "nan"),
+                                           ("--lockstep-timeout", "0")])
+def test_a_bad_lockstep_option_is_refused_by_name(ros_workspace, capsys, option, value):
+    from cw_ros.nodes.replay import parse_args
+    with pytest.raises(SystemExit):
+        parse_args(["bag", "--lockstep", "/s", option, value])
+    assert f"{option}: must be" in capsys.readouterr().err

@@ -22,6 +22,9 @@ EXPOSED = [
     "test/test_nodes.py::test_storm_raises_classes_in_order_and_lowers_only_after_hold_time",
     "test/test_nodes.py::test_stale_input_sets_fail_safe_and_the_chain_keeps_running",
     "test/test_replay.py::test_rate_10_plays_every_message_in_order_and_never_faster_than_recorded",
+    # two anemometers: the clock must wait for the slower one's statistics (per anemometer)
+    "test/test_replay_lockstep.py::test_the_clock_waits_for_the_lagging_anemometer_not_the_fastest",
+    "test/test_sections_nodes.py::test_one_sensor_lost_is_covered_and_flagged_both_lost_is_fail_safe",
 ]
 
 

@@ -112,6 +112,10 @@ def parse_args(argv):
         parser.error(str(exc))
     if not args.clock_hz > 0:
         parser.error(f"--clock-hz: must be > 0, got {args.clock_hz}")
+    if not 0 <= args.lockstep_lag < float("inf"):
+        parser.error(f"--lockstep-lag: must be a finite number >= 0 s, got {args.lockstep_lag}")
+    if not args.lockstep_timeout > 0:
+        parser.error(f"--lockstep-timeout: must be > 0 s, got {args.lockstep_timeout}")
     return args, options
 
 
