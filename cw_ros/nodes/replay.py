@@ -211,7 +211,9 @@ class Player:
                 excused = self.lockstep.timed_out(late, before)
                 self.node.get_logger().warn(
                     f"lockstep: waited {self.lockstep_timeout:g} s for the statistics of "
-                    f"{', '.join(late)} to reach the clock "
+                    f"{', '.join(late)} to reach the clock {clock:.3f} (newest: "
+                    + ", ".join(f"{a} {self.lockstep.processed.get(a, float('nan')):.3f}"
+                                for a in late) + ") "
                     + (f"; {', '.join(excused)} did not move and are not waited for until they "
                        "catch up" if excused else "(chain slow or dead)"),
                     throttle_duration_sec=5.0)
