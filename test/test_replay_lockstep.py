@@ -99,6 +99,7 @@ class Relay:
             and node.count_subscribers("/t/wind/" + B) > 0), timeout)
         assert chain.poll() is None, stop(chain)[1][-3000:]
         assert ok, "wind_stats did not come up"
+        self.peer.spin_for(0.5)   # let the matched readers finish their handshake
 
 
 def test_the_clock_waits_for_the_lagging_anemometer_not_the_fastest(ros_workspace, tmp_path):
@@ -115,8 +116,12 @@ def test_the_clock_waits_for_the_lagging_anemometer_not_the_fastest(ros_workspac
             try:
                 # the chain has processed A to 1 s past the hold: the old rule (newest stamp
                 # of any anemometer) lets the clock go on from here, to the end of the bag
-                assert peer.spin_until(lambda: relay.newest.get(A, -math.inf) >= hold + 1.0
-                                       or replay.poll() is not None, 120), "no statistics of A"
+                if not peer.spin_until(lambda: relay.newest.get(A, -math.inf) >= hold + 1.0
+                                       or replay.poll() is not None, 120):
+                    pytest.fail(f"no statistics of A past {hold + 1.0 - T0:.0f} s: "
+                                f"{ {k: v - T0 for k, v in relay.newest.items()} }, clock "
+                                f"{relay.clock - T0:.1f}; replay: {stop(replay)[1][-1500:]}; "
+                                f"wind_stats: {stop(chain)[1][-1500:]}")
                 peer.spin_for(3.0)
                 # B fed to clock t needs B's statistics >= t - LAG; they stop at `hold`, so no
                 # message after hold + LAG is let out but the one right after it (its clock)

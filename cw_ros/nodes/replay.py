@@ -74,7 +74,8 @@ def build_parser():
     parser.add_argument("--no-clock", action="store_true", help="do not publish /clock")
     parser.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
                         help="before playing, wait up to S seconds until every topic has a "
-                             "subscriber (messages sent before discovery would be lost)")
+                             "subscriber and, with --lockstep, TOPIC a publisher (messages sent "
+                             "before discovery would be lost)")
     parser.add_argument("--lockstep", default=None, metavar="TOPIC",
                         help="pace by what the chain has processed: before each message, wait "
                              "until the cw_msgs/WindStatistics on TOPIC of EVERY anemometer "
@@ -132,6 +133,7 @@ class Player:
         if lockstep:
             from cw_msgs.msg import WindStatistics
             self.lockstep = Lockstep(lockstep_lag)
+            self._lockstep_topic = node.resolve_topic_name(lockstep)
             self._lockstep_subscription = node.create_subscription(
                 WindStatistics, lockstep, self._on_processed,
                 QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE))
@@ -162,7 +164,10 @@ class Player:
         """Wait up to ``timeout`` s until every publisher has at least one subscription."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline and not self._stop.is_set():
-            if all(p.get_subscription_count() > 0 for p in self.publishers.values()):
+            # in lockstep the statistics too: the chain's first ones, sent before the player's
+            # subscription matched, would be lost and the start wait for them until the timeout
+            if all(p.get_subscription_count() > 0 for p in self.publishers.values()) and (
+                    self.lockstep is None or self.node.count_publishers(self._lockstep_topic)):
                 time.sleep(0.2)  # let the matched readers finish their handshake
                 return True
             time.sleep(0.02)
