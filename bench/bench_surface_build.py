@@ -2,6 +2,13 @@
 
 Run: .venv/bin/python bench/bench_surface_build.py [--quick]
      .venv/bin/python bench/bench_surface_build.py --project CLASS [N]
+     .venv/bin/python bench/bench_surface_build.py --compare CLASS [N]
+
+``--compare CLASS N``: N columns of the default grid (a seeded draw), each built alone twice in
+this process, timed the same way (CPU time): with the default settings and with the previous
+ones (lines along a fixed direction, no bisection of the run of P_G = 1, xtol 1e-3); prints
+both, the ratio, and the projection of the default set from the new cost per column (a
+product, labelled as such).
 
 ``--project CLASS N``: the cost of the default preset for one class (road or train): N whole
 columns of its default grid (all u0 at one (v0, alpha_w, condition), chosen by a seeded draw)
@@ -26,6 +33,7 @@ into the ratios.
 """
 
 import dataclasses
+import json
 import sys
 import tempfile
 import time
@@ -103,7 +111,61 @@ def project(name, n_columns):
           "(columns are independent: two workers)")
 
 
+def one_column(vehicle, u0, v0, alpha, condition, index, settings, folder):
+    """CPU time, limit-state calls and records of one column built alone (``_column``)."""
+    job = (str(vehicle.path), vehicle.vehicle_class, list(map(float, u0)), float(v0),
+           float(alpha), condition, index, 1, dataclasses.asdict(settings), 0.05,
+           str(Path(folder) / f"c{index}.json"), None, 0)
+    start = time.process_time()
+    dynamic._column(job)
+    cpu = time.process_time() - start
+    points = json.loads(Path(job[10]).read_text())["points"]
+    return cpu, sum(r["n_calls"] for r in points.values()), points
+
+
+def compare(name, n_columns):
+    """The default settings against the previous ones (module notes)."""
+    vehicle = load_catalogue(default_vehicle_directory(), [name])[name]
+    preset = dynamic.preset_for(vehicle, "default")
+    u0, v0, alpha = preset["mean_speed"], preset["vehicle_speed"], preset["wind_angle"]
+    conditions = preset["conditions"]
+    new = preset["settings"]
+    # the default settings of the previous model version (ea5e359)
+    old = dataclasses.replace(new, xtol=1e-3, bisect=False, adapt_direction=False)
+    rng = np.random.default_rng(2015)
+    cols = v0.size * alpha.size * len(conditions)
+    picks = rng.choice(cols, size=n_columns, replace=False)
+    totals = {"old": [0.0, 0], "new": [0.0, 0]}
+    with tempfile.TemporaryDirectory() as tmp:
+        # compile the kernels before timing
+        one_column(vehicle, u0[-3:], v0[2], alpha[6], conditions[0], (99, 0, 0),
+                   dataclasses.replace(new, lines=2, max_lines=2), tmp)
+        for k in picks:
+            iv, rest = divmod(int(k), alpha.size * len(conditions))
+            ia, ic = divmod(rest, len(conditions))
+            row = []
+            for label, settings in (("old", old), ("new", new)):
+                folder = Path(tmp) / label
+                folder.mkdir(exist_ok=True)
+                cpu, calls, points = one_column(vehicle, u0, v0[iv], alpha[ia], conditions[ic],
+                                                (iv, ia, ic), settings, folder)
+                totals[label][0] += cpu
+                totals[label][1] += calls
+                row.append(f"{label} CPU {cpu:6.1f} s {calls:6d} calls")
+            print(f"  {name} v0 {v0[iv] * 3.6:3.0f} km/h, alpha_w {np.degrees(alpha[ia]):4.0f} "
+                  f"deg, {conditions[ic]}: " + " | ".join(row), flush=True)
+    (c0, n0), (c1, n1) = totals["old"], totals["new"]
+    print(f"{name}: {n_columns} columns, CPU old {c0:.1f} s / new {c1:.1f} s = x{c0 / c1:.2f}, "
+          f"calls x{n0 / n1:.2f} (1 thread, same columns, same process)")
+    print(f"{name}: default grid now {cols} columns; projection (product, not measured): "
+          f"{cols} x {c1 / n_columns:.1f} s = {cols * c1 / n_columns / 7200:.2f} h on two cores")
+
+
 def main():
+    if "--compare" in sys.argv:
+        i = sys.argv.index("--compare")
+        n = int(sys.argv[i + 2]) if len(sys.argv) > i + 2 else 2
+        return compare(sys.argv[i + 1], n)
     if "--project" in sys.argv:
         i = sys.argv.index("--project")
         n = int(sys.argv[i + 2]) if len(sys.argv) > i + 2 else 2

@@ -1,5 +1,6 @@
 """Surfaces by simulation (cw_ros.surfaces.limit_state, cw_ros.surfaces.dynamic)."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -13,6 +14,7 @@ from cw_ros.surfaces.io import load_surface
 from cw_ros.surfaces.limit_state import GustLimitState
 from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
 from cw_ros.vehicles.ranking import load_model
+from cw_ros.vehicles.road_vehicle import FRICTION
 
 CATALOGUE = load_catalogue(default_vehicle_directory(), ["car", "truck"])
 TINY = dict(mean_speed=np.array([20.0, 28.0]), vehicle_speed=np.array([60.0, 100.0]) / 3.6,
@@ -306,3 +308,83 @@ def test_rail_point_with_turbulence_is_estimated():
     assert ls.variables.dim > 280
     rec = dynamic.estimate_point(ls, np.random.default_rng(1), settings)
     assert 0.0 < rec["pf"] < 1.0 and rec["method"] == "line_sampling"
+
+
+def test_bisection_of_the_saturated_top_gives_the_point_by_point_column(tmp_path):
+    # reference: the column point by point from the largest u0 down, each point with its upper
+    # neighbour (the algorithm before the bisection, written out here); the build bisects the
+    # run of P_G = 1 at the top and must give every point's estimate, and the same records
+    # below the run
+    vehicle = CATALOGUE["truck"]
+    u0 = np.array([16.0, 20.0, 24.0, 28.0, 32.0, 36.0, 40.0, 44.0, 48.0])
+    settings = dynamic.Settings(lines=6, max_lines=6, target_cov=0.9, check_points=3,
+                                subset_samples=50)
+    s = dynamic.build_dynamic_surface(vehicle, tmp_path / "t.npz", u0,
+                                      np.array([80.0, 90.0]) / 3.6, np.array([0.0, 0.1]),
+                                      ("wet",), settings, seed=5)
+    points = json.loads((tmp_path / "t.npz.progress" / "v0_a0_c0.json").read_text())["points"]
+    model = load_model(vehicle)
+    rng_seed = dynamic.point_seed(5, "truck", (0, 0, 0))
+    neighbour, reference = None, {}
+    for iu in range(u0.size - 1, -1, -1):
+        if neighbour is not None and neighbour["pf"] < dynamic.SKIP_BELOW:
+            break
+        ls = GustLimitState(model, u0[iu], 80 / 3.6, 0.0, FRICTION["wet"], 0.05)
+        rec = dynamic.estimate_point(ls, np.random.default_rng(rng_seed), settings, neighbour)
+        reference[iu] = neighbour = rec
+    saturated = [iu for iu, r in reference.items() if r["pf"] >= 1.0]
+    assert len(saturated) >= 3, "the case must have a run of P_G = 1 to bisect"
+    methods = {points[str(iu)]["method"] for iu in saturated}
+    assert dynamic.SATURATED in methods      # some were not simulated
+    calls_build = sum(points[str(iu)]["n_calls"] for iu in saturated)
+    assert calls_build < sum(reference[iu]["n_calls"] for iu in saturated)
+    for iu, ref in reference.items():
+        got = points[str(iu)]
+        assert got["pf"] == ref["pf"], iu
+        if iu < min(saturated):
+            for key in ("pf", "cov", "upper", "method", "n_calls", "roots"):
+                assert got[key] == ref[key], (iu, key)
+    assert s.probability_table[-1, 0, 0, 0] == 1.0
+
+
+class _Oblique:
+    """g = beta - (u1 cos t + u2 sin t): linear, its design direction t off the amplitude axis."""
+
+    def __init__(self, beta=2.5, angle=np.deg2rad(50.0)):
+        from cw_ros.reliability import StochasticModel, normal
+        self.variables = StochasticModel([normal(0, 1, name=n) for n in ("A", "b", "c")])
+        self.beta, self.angle, self.n_calls = beta, angle, 0
+
+    def __call__(self, x):
+        self.n_calls += len(x)
+        return self.beta - (x[:, 0] * np.cos(self.angle) + x[:, 1] * np.sin(self.angle))
+
+
+def test_adaptive_lines_find_the_design_direction_the_amplitude_axis_misses():
+    # along the amplitude axis, 50 deg off the design direction, 10 lines say 1.8e-4 at cov
+    # 0.44 where the closed form is 6.2e-3 (heavy-tailed line probabilities: the cov is
+    # no guard); adaptive line sampling turns to the nearest crossing after each batch
+    from scipy import stats
+    exact = stats.norm.sf(2.5)
+    fixed = dynamic.Settings(lines=10, max_lines=10, check_points=3, screen=False,
+                             target_cov=0.5, relaxed_cov=0.5, adapt_direction=False)
+    rec = dynamic.estimate_point(_Oblique(), np.random.default_rng(3), fixed)
+    assert rec["method"] == "line_sampling"
+    assert rec["pf"] < exact / 10 and rec["cov"] < 0.5       # the failure the option is for
+    # the default settings with batches of 10: measured over seeds 3-8, the adaptive lines
+    # end within 2 degrees of the design direction at cov 0.15-0.19 in 190-450 calls; along
+    # the axis the cov target is missed and subset simulation takes over (500-1070 calls)
+    adaptive = dynamic.Settings(lines=10, check_points=3, screen=False)
+    g = _Oblique()
+    rec = dynamic.estimate_point(g, np.random.default_rng(3), adaptive)
+    design = np.array([np.cos(np.deg2rad(50.0)), np.sin(np.deg2rad(50.0)), 0.0])
+    assert float(np.dot(rec["direction"], design)) > 0.95
+    assert rec["method"] == "line_sampling" and "adaptive" in rec["direction_source"]
+    assert rec["cov"] <= adaptive.target_cov
+    assert abs(rec["pf"] - exact) <= 3 * rec["cov"] * rec["pf"]
+    g_fixed = _Oblique()
+    along_axis = dynamic.estimate_point(g_fixed, np.random.default_rng(3),
+                                        dataclasses.replace(adaptive, adapt_direction=False))
+    assert along_axis["method"] == "subset_simulation" and g_fixed.n_calls > g.n_calls
+    # the roots handed to a lower neighbour are only those of lines along the final direction
+    assert rec["roots"][0] is None

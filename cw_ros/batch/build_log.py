@@ -18,7 +18,8 @@ design point, and FORM is not run per point (``cw_ros.surfaces.dynamic``, step 1
 histories are simulated again here from its inputs (the limit state of a sample does not
 depend on the batch it is evaluated in, ``GustLimitState``), at the kernels' step
 ``record_every`` = ``RECORD_EVERY`` (every 0.02 s).  Points estimated by the monotone bound
-have no samples and no histories.  The log time of the messages of grid point number ``k``
+have no samples and no histories (so have the points between two screened at P_G = 1,
+``dynamic.SATURATED``).  The log time of the messages of grid point number ``k``
 (in the order u0, v0, alpha_w, condition) is ``k`` s after ``LOG_EPOCH``, so the log is the
 same for every run of the same build.  Foxglove opens it; ``crosswind surfaces explain``
 prints and plots one point.

@@ -342,6 +342,8 @@ def line_sampling(g, variables, n_lines, rng, direction=None, *, roots="single",
                 p_line = p_line.copy()
                 p_line[idx] = p_multi
             details["lines_multiple_crossings"] = int(idx.size)
+        # where each line crosses (standard space; NaN without a root): adaptive directions
+        details["crossings"] = u_perp + np.outer(root, alpha)
         if return_samples:
             ok = np.isfinite(root)
             samples = model.to_physical(u_perp[ok] + np.outer(root[ok], alpha))

@@ -16,7 +16,17 @@ Each grid point ``(u0, v0, alpha_w, condition)`` is one limit state
    error estimate (``cw_ros.reliability.form``).
 2. **Line sampling** (eq. 5.15-5.16) along it, in batches of ``Settings.lines`` until the
    coefficient of variation is at most ``Settings.target_cov`` or ``Settings.max_lines`` are
-   used.  Every line is also checked on ``Settings.check_points`` points for a second crossing
+   used.  **Adaptive** (``Settings.adapt_direction``; advanced line sampling, de Angelis,
+   Patelli & Beer 2015, Structural Safety 52, 170-182): after each batch the direction
+   becomes that of the line crossing nearest the origin found so far, and the next batch
+   starts its secant search at that distance.  Every line's probability is an unbiased
+   estimate of P_G whatever its direction, so the lines of all batches are pooled (eq. 5.16).
+   Why: along the amplitude axis alone the line probabilities are heavy-tailed where the
+   coefficient factors matter, and the estimate can stop at its target cov while it is low
+   -- the dynamic train, straight track, +1 m/s^2, 16 m/s, 160 km/h: 80 lines gave 3.0e-4
+   at cov 0.20 against 6.4e-4 +- 4.5 % by importance sampling at the FORM design point; the
+   adaptive lines 5.1e-4 at cov 0.08 in 875 calls against 1117 (batches of 10, same seed).
+   Every line is also checked on ``Settings.check_points`` points for a second crossing
    (``line_sampling(check_points=...)``); such lines are solved with all their roots.
 3. **Hand-over.**  If more than ``HANDOVER_FRACTION`` of the lines cross more than once (the
    direction does not describe the domain) or the target cov is not reached, the point is
@@ -37,9 +47,20 @@ Cheaper points (measured in ``bench/bench_surface_build.py``):
   (``_screen``); if every line fails on all of it, line sampling would return 1, and so does
   the screen at ``lines x check_points`` short calls (records stop at the first failure)
   instead of the root searches.  Marked ``line_sampling (grid fails)`` per point.
+- **Bisection of the run of P_G = 1** (``Settings.bisect``).  A column's largest ``u0``
+  are often all at P_G = 1 (12 of 25 for the car with light trailer at 60 km/h, 30 deg, wet).
+  Below a point at 1 the screen is tried by bisection instead of at every point: the lowest
+  ``u0`` it finds at 1 and the ones probed get the screen's record, the points between them
+  are 1 by monotonicity in ``u0`` (what ``enforce_monotone`` would make of them anyway;
+  marked ``SATURATED``), and the column goes on point by point below the lowest.  Each probe
+  draws its column's lines, so a record does not depend on the order of the probes, and the
+  points below the run are the same as point by point (tested).  12 screened points cost
+  4 probes at 1 and 2 short ones instead of 12 probes.
 - **Relaxed cov far below the warning levels.**  Below ``Settings.relaxed_below`` (1e-4, 50 x
   below the advisory level) the target cov is ``Settings.relaxed_cov``; the estimate's cov
-  (and so its upper bound) is stored per point and the worst one in the metadata.
+  (and so its upper bound) is stored per point and the worst one in the metadata.  Each
+  line's crossing is found to ``xtol`` 1e-2 (3 % on its probability at c = 3, a tenth of
+  the target cov's spread).
 - **Short records** (``GustLimitState(fast=True)``): each sample ends ``SETTLE`` s after its
   own gust and at its first failure.
 
@@ -86,6 +107,7 @@ MODEL_VERSION = "0.1"
 HANDOVER_FRACTION = 0.3   # lines with several crossings above which subset simulation takes over
 SKIP_BELOW = 1e-10        # P_G below which smaller u0 are bounded by monotonicity (module notes)
 PROBABILITY_FLOOR = 1e-12
+SATURATED = "monotone bound (P_G = 1 below)"   # a point between two screened at P_G = 1
 # |dg/dc| assumed for a warm start on the neighbour's roots: it only places the secant's second
 # point (g / slope beyond the first); an estimate, about the combined g's fall per unit of c
 # near the crossings of the car and the truck (0.45 over c = 0..2.5 for the car at 24 m/s)
@@ -106,7 +128,9 @@ class Settings:
     form_iterations: int = 4
     presample: int = 20          # standard normal samples for the direction (presample_direction)
     form_halvings: int = 2       # Armijo trials per step (each costs d+1 simulations)
-    xtol: float = 1e-3           # on each line's crossing: pf_i off by about c xtol (0.3 %)
+    # on each line's crossing: pf_i off by about c xtol relative, 3 % at c = 3 (a tenth of
+    # target_cov)
+    xtol: float = 1e-2
     form_fd_step: float = 0.05   # standard-normal units; the simulation is smooth at that scale
     subset_samples: int = 200    # per level
     confidence: float = 0.95     # one-sided upper bound
@@ -117,6 +141,8 @@ class Settings:
     relaxed_below: float = 1e-4
     relaxed_cov: float = 1.0
     screen: bool = True          # first batch's lines at their near end first (module notes)
+    bisect: bool = True          # bisect a column's run of P_G = 1 (module notes)
+    adapt_direction: bool = True  # adaptive line sampling (module notes, step 2)
     acceleration: float = 0.0    # a_c in m/s^2, rail only (section 6.1.1; RailGustLimitState)
     # a site gust model (section 7.2, `crosswind site calibrate`), its JSON text, for the gust
     # amplitude instead of eq. 2.74 (empty: eq. 2.74); the text keeps a build's key exact
@@ -149,14 +175,19 @@ class Settings:
 
 
 # Presets: the grid and the settings.  ``ci`` is sized for the test suite (a few seconds to a
-# minute per class on 2 cores); ``default`` is the shipped grid of the quasi-static surfaces.
+# minute per class on 2 cores); ``default`` is the shipped grid: u0 and alpha_w as the
+# quasi-static surfaces, v0 every 20 km/h (10 km/h there).  Measured on the quasi-static
+# surfaces (the critical wind at P 5e-3, 1e-2, 2e-2 of every class at the 10-km/h nodes from
+# the 20-km/h grid against the full one): at most 0.45 m/s off, 95 % within 0.03 m/s; u0 every
+# 4 m/s would be up to 0.6 m/s off and too high on average (+0.15 m/s: log P is concave in
+# u0), alpha_w every 30 deg up to 30 m/s off: both kept.
 PRESETS = {
     "ci": dict(mean_speed=np.array([18.0, 30.0]), vehicle_speed=np.array([60.0, 100.0]) / 3.6,
                wind_angle=np.deg2rad([0.0, 30.0]), conditions=("dry", "wet"),
                settings=Settings(lines=6, max_lines=6, target_cov=0.9, check_points=3,
                                  presample=12, subset_samples=50)),
     "default": dict(mean_speed=np.arange(2.0, 50.0 + 1e-9, 2.0),
-                    vehicle_speed=np.arange(0.0, 130.0 + 1e-9, 10.0) / 3.6,
+                    vehicle_speed=np.r_[np.arange(0.0, 120.0 + 1e-9, 20.0), 130.0] / 3.6,
                     wind_angle=np.deg2rad(np.arange(-90.0, 90.0 + 1e-9, 15.0)),
                     conditions=("dry", "wet"), settings=Settings()),
 }
@@ -168,7 +199,7 @@ RAIL_PRESETS = {
                wind_angle=np.deg2rad([0.0, 30.0]), conditions=tuple(RAIL_TRACKS),
                settings=PRESETS["ci"]["settings"]),
     "default": dict(mean_speed=np.arange(2.0, 50.0 + 1e-9, 2.0),
-                    vehicle_speed=np.arange(0.0, 300.0 + 1e-9, 10.0) / 3.6,
+                    vehicle_speed=np.arange(0.0, 300.0 + 1e-9, 20.0) / 3.6,
                     wind_angle=np.deg2rad(np.arange(-90.0, 90.0 + 1e-9, 15.0)),
                     conditions=tuple(RAIL_TRACKS), settings=Settings()),
 }
@@ -338,9 +369,12 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
     def target(pf):
         return settings.relaxed_cov if pf < settings.relaxed_below else settings.target_cov
 
+    nearest = math.inf      # distance of the nearest crossing found (adaptive directions)
+    batch_direction = []    # per batch: whether it ran along the point's final direction
     while n_lines < settings.max_lines:
         batch = len(p_lines)
-        if previous is not None and batch < len(previous):
+        if previous is not None and batch < len(previous) and previous[batch] is not None \
+                and nearest == math.inf:
             # the same lines as the upper neighbour (common random numbers along the column):
             # start each line at its own root there; lines without one start at 0
             start = (np.array([0.0 if c is None else c for c in previous[batch]]),
@@ -348,7 +382,19 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
         r = line_sampling(ls, variables, settings.lines, rng, direction=direction,
                           start=start, check_points=settings.check_points,
                           xtol=settings.xtol)
+        batch_direction.append(direction)
         roots.append([None if not np.isfinite(c) else float(c) for c in r.details["roots"]])
+        if settings.adapt_direction:
+            crossing = r.details["crossings"]
+            norm = np.linalg.norm(crossing, axis=1)
+            norm = np.where(np.isfinite(norm) & (norm > 0.0), norm, np.inf)
+            k = int(np.argmin(norm))
+            if norm[k] < nearest:
+                nearest = float(norm[k])
+                direction = crossing[k] / norm[k]
+                start = (nearest, WARM_SLOPE)
+                source = source if "adaptive" in source else source + ", adaptive"
+
         p_lines.append(r.details["line_probabilities"])
         multi += r.details["lines_multiple_crossings"]
         n_lines += settings.lines
@@ -364,6 +410,9 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
             break
         if multi > HANDOVER_FRACTION * n_lines:
             break
+    # the roots a lower neighbour can start from: batches run along the final direction
+    roots = [r if np.array_equal(d, direction) else None
+             for r, d in zip(roots, batch_direction)]
     method = "line_sampling"
     if (multi > HANDOVER_FRACTION * n_lines
             or (cov > target(pf) and pf >= PROBABILITY_FLOOR)):
@@ -416,32 +465,93 @@ def _column(job, on_point=None):
     amplitudes, _ = site_amplitudes(settings, vehicle_class, mean_speed, roughness_length)
     neighbour = None
     new_points = 0
-    for iu in range(len(mean_speed) - 1, -1, -1):
+
+    def point(iu, neighbour):
+        ls = make_limit_state(vehicle.kind, model, mean_speed[iu], v0, alpha, condition,
+                              roughness_length, settings, amplitudes[iu])
+        # the column's seed: the same lines at every u0 (common random numbers, so the roots
+        # of the upper neighbour are brackets here)
+        rng = np.random.default_rng(point_seed(seed, vehicle_class, (iv, ia, ic)))
+        ls = SampleRecorder(ls)   # the build log's samples; changes no value
+        return ls, rng
+
+    def save(finished):
+        nonlocal new_points
+        new_points += len(finished)
+        _atomic_json(progress_path, {"key": job_key(job),
+                                     "points": {str(k): v for k, v in done.items()}})
+        if on_point is not None:
+            for iu in finished:
+                on_point(iu)
+
+    iu = len(mean_speed) - 1
+    while iu >= 0:
         if iu in done:
             neighbour = done[iu]
+            iu -= 1
             continue
         if max_points is not None and new_points >= max_points:
             return False
         if settings.share and neighbour is not None and neighbour["pf"] < SKIP_BELOW:
             rec = dict(neighbour, method="monotone bound", n_calls=0, lines=0,
                        multiple_crossings=0, samples=None)
+        elif settings.share and settings.screen and settings.bisect \
+                and neighbour is not None and neighbour["pf"] >= 1.0:
+            # the upper neighbour is at P_G = 1: bisect for the lowest u0 the screen finds
+            # at 1 (module notes); the points between are 1 by monotonicity in u0
+            lowest, probes = _saturated_bisection(iu, neighbour, point, settings)
+            for j in range(iu, lowest - 1, -1):
+                done[j] = probes.get(j) or dict(probes[min(k for k in probes if k < j)],
+                                                method=SATURATED, n_calls=0, lines=0,
+                                                multiple_crossings=0, samples=None)
+            if lowest <= iu:
+                save(range(iu, lowest - 1, -1))
+                neighbour = done[lowest]
+                iu = lowest - 1
+                continue
+            ls, rng = point(iu, neighbour)
+            rec = estimate_point(ls, rng, settings, neighbour)
+            rec["samples"] = ls.record()
         else:
-            ls = make_limit_state(vehicle.kind, model, mean_speed[iu], v0, alpha, condition,
-                                  roughness_length, settings, amplitudes[iu])
-            # the column's seed: the same lines at every u0 (common random numbers, so the
-            # roots of the upper neighbour are brackets here)
-            rng = np.random.default_rng(point_seed(seed, vehicle_class, (iv, ia, ic)))
-            ls = SampleRecorder(ls)   # the build log's samples; changes no value
+            ls, rng = point(iu, neighbour)
             rec = estimate_point(ls, rng, settings, neighbour)
             rec["samples"] = ls.record()
         done[iu] = rec
         neighbour = rec
-        new_points += 1
-        _atomic_json(progress_path, {"key": job_key(job),
-                                     "points": {str(k): v for k, v in done.items()}})
-        if on_point is not None:
-            on_point(iu)
+        save([iu])
+        iu -= 1
     return True
+
+
+def _saturated_bisection(top, neighbour, point, settings):
+    """The lowest index in ``[0, top]`` whose screen finds P_G = 1, by bisection.
+
+    ``neighbour`` (index ``top + 1``) is at P_G = 1.  Returns ``(lowest, probes)``: ``lowest``
+    is ``top + 1`` when the screen at ``top`` does not find 1; ``probes`` maps each probed
+    index that the screen found at 1 to its record (what :func:`estimate_point` returns there
+    with a P_G = 1 upper neighbour).  Every probe draws its column's lines, so a probe's record
+    does not depend on the order of the probes.
+    """
+    probes = {}
+    lo, hi = -1, top + 1          # hi: lowest index known at 1 (top + 1, the neighbour)
+    # probe top first: in most columns P_G = 1 ends within a few points of the neighbour
+    trial = top
+    while hi - lo > 1:
+        ls, rng = point(trial, neighbour)
+        calls0 = ls.n_calls
+        direction = np.array(neighbour["direction"], dtype=float)
+        rec = _screen(ls, rng, settings, direction)
+        if rec is None:
+            lo = trial
+        else:
+            probes[trial] = dict(rec, n_calls=int(ls.n_calls - calls0),
+                                 direction=[float(v) for v in direction],
+                                 direction_source="upper neighbour", samples=ls.record())
+            hi = trial
+        if lo == top:
+            break
+        trial = (lo + hi) // 2
+    return hi, probes
 
 
 def job_key(job):
