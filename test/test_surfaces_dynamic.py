@@ -367,14 +367,14 @@ def test_adaptive_lines_find_the_design_direction_the_amplitude_axis_misses():
     from scipy import stats
     exact = stats.norm.sf(2.5)
     fixed = dynamic.Settings(lines=10, max_lines=10, check_points=3, screen=False,
-                             target_cov=0.5, relaxed_cov=0.5, adapt_direction=False)
+                             target_cov=0.5, relaxed_cov=0.5)
     rec = dynamic.estimate_point(_Oblique(), np.random.default_rng(3), fixed)
     assert rec["method"] == "line_sampling"
     assert rec["pf"] < exact / 10 and rec["cov"] < 0.5       # the failure the option is for
     # the default settings with batches of 10: measured over seeds 3-8, the adaptive lines
     # end within 2 degrees of the design direction at cov 0.15-0.19 in 190-450 calls; along
     # the axis the cov target is missed and subset simulation takes over (500-1070 calls)
-    adaptive = dynamic.Settings(lines=10, check_points=3, screen=False)
+    adaptive = dynamic.Settings(lines=10, check_points=3, screen=False, adapt_direction=True)
     g = _Oblique()
     rec = dynamic.estimate_point(g, np.random.default_rng(3), adaptive)
     design = np.array([np.cos(np.deg2rad(50.0)), np.sin(np.deg2rad(50.0)), 0.0])
@@ -388,3 +388,14 @@ def test_adaptive_lines_find_the_design_direction_the_amplitude_axis_misses():
     assert along_axis["method"] == "subset_simulation" and g_fixed.n_calls > g.n_calls
     # the roots handed to a lower neighbour are only those of lines along the final direction
     assert rec["roots"][0] is None
+
+
+def test_inputs_stay_finite_far_beyond_the_amplitude_axis_lower_end():
+    # adaptive lines cross u_A < -8.3, where double precision puts the half-normal amplitude
+    # at exactly 0; the duration given A must stay finite there (it was NaN at 1e-300)
+    ls = GustLimitState(load_model(CATALOGUE["truck"]), 20.0, 80 / 3.6, 0.0, FRICTION["wet"])
+    u = np.zeros((4, ls.variables.dim))
+    u[:, 0] = [-8.0, -9.0, -20.0, -38.0]
+    x = ls.variables.to_physical(u)
+    assert np.all(np.isfinite(x)) and np.all(x[1:, 0] == 0.0)
+    assert np.all(np.isfinite(ls(x)))

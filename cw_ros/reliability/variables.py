@@ -197,14 +197,16 @@ def gust_duration_given_amplitude(amplitude_index, amplitude_scale=1.0, mean_dur
 
     Notes
     -----
-    The amplitude is clipped at 1e-300 from below so that an amplitude of exactly zero (the
-    half-normal's lower end, reached only at ``u = -inf``) does not give a zero scale.
+    The amplitude is clipped at 1e-100 sigma_u' from below so that an amplitude of exactly
+    zero does not give a zero scale (NaN durations): the half-normal's lower end, which double
+    precision reaches below ``u`` of about -8.3 (lines along a direction other than the
+    amplitude axis go there).  1e-300 underflowed to a zero scale (``A~^1.42``).
     """
     sigma_u = _positive("amplitude_scale", amplitude_scale)
     t_bar = _positive("mean_duration", mean_duration)
 
     def duration(a):
-        a_norm = np.maximum(np.asarray(a, dtype=float) / sigma_u, 1e-300)
+        a_norm = np.maximum(np.asarray(a, dtype=float) / sigma_u, 1e-100)
         t_norm = normalised_duration_given_amplitude(a_norm)
         return stats.lognorm(s=_frozen_params(t_norm)["s"], scale=t_bar * t_norm.median())
 

@@ -26,6 +26,11 @@ Each grid point ``(u0, v0, alpha_w, condition)`` is one limit state
    -- the dynamic train, straight track, +1 m/s^2, 16 m/s, 160 km/h: 80 lines gave 3.0e-4
    at cov 0.20 against 6.4e-4 +- 4.5 % by importance sampling at the FORM design point; the
    adaptive lines 5.1e-4 at cov 0.08 in 875 calls against 1117 (batches of 10, same seed).
+   **Off by default**: on a car column (60 km/h, 15 deg, wet) it cost 16 164 calls against
+   9 774, because in 7 dimensions the nearest crossing is a noisy direction where P_G is
+   above about 1e-2 (every crossing is at least |u_perp|, about 2.4, from the origin), and
+   lines along it spread more than along the amplitude axis; a rule for when to adapt is
+   open (``docs/engineer.md``).
    Every line is also checked on ``Settings.check_points`` points for a second crossing
    (``line_sampling(check_points=...)``); such lines are solved with all their roots.
 3. **Hand-over.**  If more than ``HANDOVER_FRACTION`` of the lines cross more than once (the
@@ -142,7 +147,7 @@ class Settings:
     relaxed_cov: float = 1.0
     screen: bool = True          # first batch's lines at their near end first (module notes)
     bisect: bool = True          # bisect a column's run of P_G = 1 (module notes)
-    adapt_direction: bool = True  # adaptive line sampling (module notes, step 2)
+    adapt_direction: bool = False  # adaptive line sampling (module notes, step 2)
     acceleration: float = 0.0    # a_c in m/s^2, rail only (section 6.1.1; RailGustLimitState)
     # a site gust model (section 7.2, `crosswind site calibrate`), its JSON text, for the gust
     # amplitude instead of eq. 2.74 (empty: eq. 2.74); the text keeps a build's key exact
