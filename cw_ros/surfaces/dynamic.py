@@ -59,8 +59,8 @@ Cheaper points (measured in ``bench/bench_surface_build.py``):
   are 1 by monotonicity in ``u0`` (what ``enforce_monotone`` would make of them anyway;
   marked ``SATURATED``), and the column goes on point by point below the lowest.  Each probe
   draws its column's lines, so a record does not depend on the order of the probes, and the
-  points below the run are the same as point by point (tested).  12 screened points cost
-  4 probes at 1 and 2 short ones instead of 12 probes.
+  points below the run are the same as point by point (tested).  For that column, 12 points
+  at 1 take 4 probes at 1 and 2 that stop at their near end, instead of 12 probes.
 - **Relaxed cov far below the warning levels.**  Below ``Settings.relaxed_below`` (1e-4, 50 x
   below the advisory level) the target cov is ``Settings.relaxed_cov``; the estimate's cov
   (and so its upper bound) is stored per point and the worst one in the metadata.  Each
@@ -376,7 +376,7 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
         return settings.relaxed_cov if pf < settings.relaxed_below else settings.target_cov
 
     nearest = math.inf      # distance of the nearest crossing found (adaptive directions)
-    batch_direction = []    # per batch: whether it ran along the point's final direction
+    batch_direction = []    # the direction each batch ran along
     while n_lines < settings.max_lines:
         batch = len(p_lines)
         if previous is not None and batch < len(previous) and previous[batch] is not None \
@@ -663,7 +663,9 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
         "model_version": MODEL_VERSION,
         "method": "per grid point: line sampling along the direction of Settings.direction "
                   "with a second-crossing check, subset simulation on hand-over, a screen on "
-                  "the check grid where every line fails (P_G = 1), points below "
+                  "the check grid where every line fails (P_G = 1), a column's run of P_G = 1 "
+                  "bisected ('monotone bound (P_G = 1 below)' between screened points), "
+                  "adaptive directions if Settings.adapt_direction, points below "
                   f"{SKIP_BELOW:g} bounding the smaller u0 by monotonicity ('monotone "
                   "bound'), cov target relaxed below Settings.relaxed_below (cw_ros.surfaces."
                   "dynamic); limit state cw_ros.surfaces.limit_state (1-cos gust, eq. 2.57, "
