@@ -6,7 +6,7 @@ Run: .venv/bin/python bench/bench_surface_build.py [--quick]
 
 ``--compare CLASS N``: N columns of the default grid (a seeded draw), each built alone twice in
 this process, timed the same way (CPU time): with the default settings and with the previous
-ones (no bisection of the run of P_G = 1, xtol 1e-3); prints
+ones (no bisection of the run of P_G = 1, xtol 1e-3, no adaptive lines); prints
 both, the ratio, and the projection of the default set from the new cost per column (a
 product, labelled as such).
 
@@ -131,7 +131,7 @@ def compare(name, n_columns):
     conditions = preset["conditions"]
     new = preset["settings"]
     # the default settings of the previous model version (ea5e359)
-    old = dataclasses.replace(new, xtol=1e-3, bisect=False)
+    old = dataclasses.replace(new, xtol=1e-3, bisect=False, adapt_direction=False)
     rng = np.random.default_rng(2015)
     cols = v0.size * alpha.size * len(conditions)
     picks = rng.choice(cols, size=n_columns, replace=False)

@@ -363,14 +363,14 @@ def test_adaptive_lines_find_the_design_direction_the_amplitude_axis_misses():
     from scipy import stats
     exact = stats.norm.sf(2.5)
     fixed = dynamic.Settings(lines=10, max_lines=10, check_points=3, screen=False,
-                             target_cov=0.5, relaxed_cov=0.5)
+                             target_cov=0.5, relaxed_cov=0.5, adapt_direction=False)
     rec = dynamic.estimate_point(_Oblique(), np.random.default_rng(3), fixed)
     assert rec["method"] == "line_sampling"
     assert rec["pf"] < exact / 10 and rec["cov"] < 0.5       # the failure the option is for
     # the default settings with batches of 10: measured over seeds 3-8, the adaptive lines
     # end within 2 degrees of the design direction at cov 0.15-0.19 in 190-450 calls; along
     # the axis the cov target is missed and subset simulation takes over (500-1070 calls)
-    adaptive = dynamic.Settings(lines=10, check_points=3, screen=False, adapt_direction=True)
+    adaptive = dynamic.Settings(lines=10, check_points=3, screen=False)
     g = _Oblique()
     rec = dynamic.estimate_point(g, np.random.default_rng(3), adaptive)
     design = np.array([np.cos(np.deg2rad(50.0)), np.sin(np.deg2rad(50.0)), 0.0])
@@ -384,6 +384,10 @@ def test_adaptive_lines_find_the_design_direction_the_amplitude_axis_misses():
     assert along_axis["method"] == "subset_simulation" and g_fixed.n_calls > g.n_calls
     # the roots handed to a lower neighbour are only those of lines along the final direction
     assert rec["roots"][0] is None
+    # while the estimate is above adapt_below the direction stays (the first batch says 1.8e-4)
+    kept = dynamic.estimate_point(_Oblique(), np.random.default_rng(3),
+                                  dataclasses.replace(adaptive, adapt_below=1e-5))
+    assert kept["direction"] == [1.0, 0.0, 0.0] and "adaptive" not in kept["direction_source"]
 
 
 def test_inputs_stay_finite_far_beyond_the_amplitude_axis_lower_end():

@@ -26,11 +26,15 @@ Each grid point ``(u0, v0, alpha_w, condition)`` is one limit state
    -- the dynamic train, straight track, +1 m/s^2, 16 m/s, 160 km/h: 80 lines gave 3.0e-4
    at cov 0.20 against 6.4e-4 +- 4.5 % by importance sampling at the FORM design point; the
    adaptive lines 5.1e-4 at cov 0.08 in 875 calls against 1117 (batches of 10, same seed).
-   **Off by default**: on a car column (60 km/h, 15 deg, wet) it cost 16 164 calls against
-   9 774, because in 7 dimensions the nearest crossing is a noisy direction where P_G is
-   above about 1e-2 (every crossing is at least |u_perp|, about 2.4, from the origin), and
-   lines along it spread more than along the amplitude axis; a rule for when to adapt is
-   open (``docs/engineer.md``).
+   Only while the estimate so far is below ``Settings.adapt_below`` (1e-2): on a car column
+   (60 km/h, 15 deg, wet) adapting at every point cost 16 164 calls against 9 774, because in
+   7 dimensions every crossing is at least |u_perp| (about 2.4) from the origin, so where P_G
+   is above about 1e-2 the nearest crossing is a noisy direction and the lines along it
+   spread more than along the amplitude axis.  With the gate the same column cost 9 659 calls
+   and its 14-m/s point was estimated by line sampling at 1.5e-3, cov 0.18 (2 017 calls),
+   where the axis handed over to subset simulation (3.8e-3, cov 0.58, 2 382 calls); the train
+   point above gave 5.7e-4 (cov 0.16) and 1.7e-3 (subset simulation, cov 0.52) for two seeds,
+   against 1.4e-4 at cov 0.20 and 7.7e-4 (cov 0.57) along the axis.
    Every line is also checked on ``Settings.check_points`` points for a second crossing
    (``line_sampling(check_points=...)``); such lines are solved with all their roots.
 3. **Hand-over.**  If more than ``HANDOVER_FRACTION`` of the lines cross more than once (the
@@ -147,7 +151,8 @@ class Settings:
     relaxed_cov: float = 1.0
     screen: bool = True          # first batch's lines at their near end first (module notes)
     bisect: bool = True          # bisect a column's run of P_G = 1 (module notes)
-    adapt_direction: bool = False  # adaptive line sampling (module notes, step 2)
+    adapt_direction: bool = True  # adaptive line sampling (module notes, step 2) ...
+    adapt_below: float = 1e-2    # ... while the estimate so far is below this
     acceleration: float = 0.0    # a_c in m/s^2 from the gust's onset (section 6.1.1; limit_state)
     # a site gust model (section 7.2, `crosswind site calibrate`), its JSON text, for the gust
     # amplitude instead of eq. 2.74 (empty: eq. 2.74); the text keeps a build's key exact
@@ -169,6 +174,8 @@ class Settings:
         if not (0.0 <= self.relaxed_below < 1.0 and self.relaxed_cov >= self.target_cov):
             raise ValueError(f"relaxed_below must be in [0, 1) and relaxed_cov >= target_cov, "
                              f"got {self.relaxed_below!r}, {self.relaxed_cov!r}")
+        if not 0.0 < self.adapt_below <= 1.0:
+            raise ValueError(f"adapt_below must be in (0, 1], got {self.adapt_below!r}")
         if not 0.5 < self.confidence < 1.0:
             raise ValueError(f"confidence must be in (0.5, 1), got {self.confidence!r}")
         if not (math.isfinite(self.acceleration) and abs(self.acceleration) <= 5.0):
@@ -390,7 +397,8 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
                           xtol=settings.xtol)
         batch_direction.append(direction)
         roots.append([None if not np.isfinite(c) else float(c) for c in r.details["roots"]])
-        if settings.adapt_direction:
+        p_so_far = float(np.concatenate(p_lines + [r.details["line_probabilities"]]).mean())
+        if settings.adapt_direction and p_so_far < settings.adapt_below:
             crossing = r.details["crossings"]
             norm = np.linalg.norm(crossing, axis=1)
             norm = np.where(np.isfinite(norm) & (norm > 0.0), norm, np.inf)
@@ -665,7 +673,7 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
                   "with a second-crossing check, subset simulation on hand-over, a screen on "
                   "the check grid where every line fails (P_G = 1), a column's run of P_G = 1 "
                   "bisected ('monotone bound (P_G = 1 below)' between screened points), "
-                  "adaptive directions if Settings.adapt_direction, points below "
+                  "adaptive directions below Settings.adapt_below, points below "
                   f"{SKIP_BELOW:g} bounding the smaller u0 by monotonicity ('monotone "
                   "bound'), cov target relaxed below Settings.relaxed_below (cw_ros.surfaces."
                   "dynamic); limit state cw_ros.surfaces.limit_state (1-cos gust, eq. 2.57, "
