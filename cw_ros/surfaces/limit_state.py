@@ -103,6 +103,26 @@ def _amplitude(distribution, sigma_u):
 T_PEAK_TURBULENT = GUST_START + 0.5 * T_CAP   # s, t_B of the constrained gust (turbulence)
 
 
+def _coefficient_factors(ls, x, names):
+    """Log-normal factors (n, len(names)) on the coefficient curves ``names`` of ``ls``.
+
+    Factors of mean 1, ``exp(s u - s^2 / 2)``, ``s^2 = ln(1 + cov^2)``, from
+    the standard normals of the active curves; the rolling moment's (index 2) is correlated
+    with the side force's (index 0) by ``side_roll_correlation`` (module notes).
+    """
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    out = np.ones((x.shape[0], len(names)))
+    u = {k: x[:, ls.first_factor + i] for i, k in enumerate(ls.active)}
+    rho = ls.coefficients.side_roll_correlation
+    if 0 in u and 2 in u:
+        u[2] = rho * u[0] + math.sqrt(1.0 - rho * rho) * u[2]
+    for k, uk in u.items():
+        cov = getattr(ls.coefficients, names[k]).cov
+        s = math.sqrt(math.log1p(cov * cov))
+        out[:, k] = np.exp(s * uk - 0.5 * s * s)
+    return out
+
+
 def _variables(ls, amplitude, names, turbulence, speed, roughness_length):
     """The random inputs of a grid point, set up on the limit state ``ls``.
 
@@ -229,17 +249,7 @@ class GustLimitState:
 
     def factors(self, x):
         """Coefficient factors (n, 6) from the physical points (module notes)."""
-        x = np.atleast_2d(np.asarray(x, dtype=float))
-        out = np.ones((x.shape[0], 6))
-        u = {k: x[:, self.first_factor + i] for i, k in enumerate(self.active)}
-        rho = self.coefficients.side_roll_correlation
-        if 0 in u and 2 in u:
-            u[2] = rho * u[0] + math.sqrt(1.0 - rho * rho) * u[2]
-        for k, uk in u.items():
-            cov = getattr(self.coefficients, COEFFICIENT_NAMES[k]).cov
-            s = math.sqrt(math.log1p(cov * cov))
-            out[:, k] = np.exp(s * uk - 0.5 * s * s)
-        return out
+        return _coefficient_factors(self, x, COEFFICIENT_NAMES)
 
     def winds(self, x):
         """Wind histories (n, n_t) at the reference height, every ``DT_IN`` s."""
@@ -396,17 +406,7 @@ class RailGustLimitState:
 
     def factors(self, x):
         """Coefficient factors (n, 3) on side force, lift, rolling moment."""
-        x = np.atleast_2d(np.asarray(x, dtype=float))
-        out = np.ones((x.shape[0], 3))
-        u = {k: x[:, self.first_factor + i] for i, k in enumerate(self.active)}
-        rho = self.coefficients.side_roll_correlation
-        if 0 in u and 2 in u:
-            u[2] = rho * u[0] + math.sqrt(1.0 - rho * rho) * u[2]
-        for k, uk in u.items():
-            cov = getattr(self.coefficients, RAIL_COEFFICIENTS[k]).cov
-            s = math.sqrt(math.log1p(cov * cov))
-            out[:, k] = np.exp(s * uk - 0.5 * s * s)
-        return out
+        return _coefficient_factors(self, x, RAIL_COEFFICIENTS)
 
     winds = GustLimitState.winds
 
