@@ -1,4 +1,5 @@
-"""Shared fixtures: a per-run DDS domain on loopback and the ROS workspace check."""
+"""Shared fixtures: a per-run DDS domain on loopback, the ROS workspace check, the vehicle
+catalogue."""
 
 import os
 
@@ -39,3 +40,10 @@ def ros_workspace():
             "`source .venv/bin/activate && source install/setup.bash` first"
         )
     return os.environ.copy()
+
+
+@pytest.fixture(scope="module")
+def catalogue():
+    """The shipped vehicle catalogue (``config/vehicles``), loaded once per test module."""
+    from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
+    return load_catalogue(default_vehicle_directory())

@@ -8,7 +8,6 @@ from scipy import integrate
 from cw_ros.aero.relative_wind import relative_wind
 from cw_ros.vehicles.car_trailer import (HISTORY, N_STATES, CarTrailer, reference_rhs,
                                          reference_wheel_loads, simulate)
-from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
 from cw_ros.vehicles.driver import PIDDriver
 from cw_ros.vehicles.failure_modes import quasi_static_axle_loads, road_performance
 from cw_ros.vehicles.road_vehicle import ramped_wind
@@ -18,11 +17,6 @@ V60 = 60.0 / 3.6
 COL = {name: i for i, name in enumerate(HISTORY)}
 CAR = slice(COL["fz_lf"], COL["fz_rr"] + 1)
 TRAILER = slice(COL["fz_lf_t"], COL["fz_rr_t"] + 1)
-
-
-@pytest.fixture(scope="module")
-def catalogue():
-    return load_catalogue(default_vehicle_directory())
 
 
 @pytest.fixture(scope="module", params=["car_trailer", "car_light_trailer"])

@@ -25,11 +25,6 @@ def _box(c_side=1.0, c_lift=0.4, c_roll=0.6, b=0.0, cov=0.1, mass=7500.0, lever=
     return QuasiStaticModel(mass, lever, coeffs, unloading_limit, sideslip)
 
 
-@pytest.fixture(scope="module")
-def catalogue():
-    return load_catalogue(default_vehicle_directory())
-
-
 def test_loads_on_a_standing_vehicle_in_a_pure_crosswind_are_eq_3_9_by_hand():
     # psi = 90 deg: F = 1/2 rho u^2 A C90, M_x = 1/2 rho u^2 A h C_Mx90
     side, lift, roll = gust_loads(30.0, 0.0, 0.0, _box(b=0.3))
@@ -223,7 +218,6 @@ def test_truck_wind_angle_effect_follows_figures_7_14_and_7_15(catalogue):
 def test_per_axle_ratios_are_new_outputs_beside_the_whole_vehicle_balance():
     # the existing utilisation is unchanged; the per-axle ratios of the rigid balance average
     # to the whole-vehicle windward load (m g - F_L)/2 - M_x/T when the axles share equally
-    from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
     from cw_ros.vehicles.quasi_static import axle_load_ratios
     from cw_ros.vehicles.road_vehicle import RoadVehicle
     truck = RoadVehicle.from_catalogue(load_catalogue(default_vehicle_directory())["truck"])

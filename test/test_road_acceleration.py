@@ -14,7 +14,6 @@ from cw_ros.aero.relative_wind import relative_wind, relative_wind_accelerating
 from cw_ros.surfaces import dynamic
 from cw_ros.surfaces.limit_state import GUST_START, GustLimitState
 from cw_ros.vehicles import car_trailer
-from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
 from cw_ros.vehicles.driver import PIDDriver
 from cw_ros.vehicles.ranking import load_model
 from cw_ros.vehicles.road_vehicle import (GRAVITY, HISTORY, N_STATES, RoadVehicle,
@@ -23,11 +22,6 @@ from cw_ros.wind.gusts import one_minus_cosine
 
 COL = {name: i for i, name in enumerate(HISTORY)}
 FZ = slice(COL["fz_lf"], COL["fz_rr"] + 1)
-
-
-@pytest.fixture(scope="module")
-def catalogue():
-    return load_catalogue(default_vehicle_directory())
 
 
 @pytest.fixture(scope="module")

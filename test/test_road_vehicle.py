@@ -11,7 +11,6 @@ import pytest
 from scipy import integrate, optimize
 
 from cw_ros.aero.relative_wind import relative_wind
-from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
 from cw_ros.vehicles.driver import PIDDriver
 from cw_ros.vehicles.failure_modes import (LATERAL_LIMIT, quasi_static_axle_loads,
                                            road_performance)
@@ -25,11 +24,6 @@ from cw_ros.wind.gusts import one_minus_cosine
 V60 = 60.0 / 3.6
 COL = {name: i for i, name in enumerate(HISTORY)}
 FZ = slice(COL["fz_lf"], COL["fz_rr"] + 1)
-
-
-@pytest.fixture(scope="module")
-def catalogue():
-    return load_catalogue(default_vehicle_directory())
 
 
 @pytest.fixture(scope="module")

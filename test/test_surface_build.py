@@ -5,17 +5,12 @@ import pytest
 from scipy import stats
 
 from cw_ros.surfaces.build import build_quasi_static_surface, build_surface, class_seed
-from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
+from cw_ros.vehicles.catalogue import load_catalogue
 from cw_ros.vehicles.quasi_static import FRICTION, QuasiStaticModel, failure_probability
 
 U = np.array([8.0, 16.0, 24.0, 32.0])
 V = np.array([0.0, 15.0, 30.0])
 A = np.deg2rad([-90.0, -30.0, 0.0, 30.0, 90.0])
-
-
-@pytest.fixture(scope="module")
-def catalogue():
-    return load_catalogue(default_vehicle_directory())
 
 
 @pytest.fixture(scope="module")
@@ -139,7 +134,6 @@ def test_a_site_gust_model_replaces_the_half_normal_amplitudes():
     from cw_ros.aero.coefficients import coefficients_for
     from cw_ros.surfaces.build import build_quasi_static_surface, class_seed
     from cw_ros.vehicles import quasi_static as qs
-    from cw_ros.vehicles.catalogue import load_catalogue
     from cw_ros.wind.profile import convert_height
     from cw_ros.wind.site_calibration import GustBin, SiteGustModel
 
@@ -177,7 +171,6 @@ def test_a_site_gust_model_replaces_the_half_normal_amplitudes():
 def test_a_gust_model_without_its_height_is_refused():
     from pathlib import Path
     from cw_ros.surfaces.build import build_quasi_static_surface
-    from cw_ros.vehicles.catalogue import load_catalogue
     from cw_ros.wind.site_calibration import GustBin, SiteGustModel
     root = Path(__file__).resolve().parents[1]
     vehicle = load_catalogue(root / "config" / "vehicles", ["van"])["van"]

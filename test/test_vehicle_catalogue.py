@@ -33,11 +33,6 @@ TABLES = {
 }
 
 
-@pytest.fixture(scope="module")
-def catalogue():
-    return load_catalogue(default_vehicle_directory())
-
-
 def test_all_seven_classes_are_shipped(catalogue):
     assert tuple(catalogue) == CLASS_NAMES
 
