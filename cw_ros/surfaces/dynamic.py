@@ -480,7 +480,7 @@ def _column(job, on_point=None):
     neighbour = None
     new_points = 0
 
-    def point(iu, neighbour):
+    def point(iu):
         ls = make_limit_state(vehicle.kind, model, mean_speed[iu], v0, alpha, condition,
                               roughness_length, settings, amplitudes[iu])
         # the column's seed: the same lines at every u0 (common random numbers, so the roots
@@ -506,28 +506,25 @@ def _column(job, on_point=None):
             continue
         if max_points is not None and new_points >= max_points:
             return False
-        if settings.share and neighbour is not None and neighbour["pf"] < SKIP_BELOW:
-            rec = dict(neighbour, method="monotone bound", n_calls=0, lines=0,
-                       multiple_crossings=0, samples=None)
-        elif settings.share and settings.screen and settings.bisect \
+        if settings.share and settings.screen and settings.bisect \
                 and neighbour is not None and neighbour["pf"] >= 1.0:
             # the upper neighbour is at P_G = 1: bisect for the lowest u0 the screen finds
             # at 1 (module notes); the points between are 1 by monotonicity in u0
             lowest, probes = _saturated_bisection(iu, neighbour, point, settings)
-            for j in range(iu, lowest - 1, -1):
-                done[j] = probes.get(j) or dict(probes[min(k for k in probes if k < j)],
-                                                method=SATURATED, n_calls=0, lines=0,
-                                                multiple_crossings=0, samples=None)
             if lowest <= iu:
+                for j in range(iu, lowest - 1, -1):
+                    done[j] = probes.get(j) or dict(probes[min(k for k in probes if k < j)],
+                                                    method=SATURATED, n_calls=0, lines=0,
+                                                    multiple_crossings=0, samples=None)
                 save(range(iu, lowest - 1, -1))
                 neighbour = done[lowest]
                 iu = lowest - 1
                 continue
-            ls, rng = point(iu, neighbour)
-            rec = estimate_point(ls, rng, settings, neighbour)
-            rec["samples"] = ls.record()
+        if settings.share and neighbour is not None and neighbour["pf"] < SKIP_BELOW:
+            rec = dict(neighbour, method="monotone bound", n_calls=0, lines=0,
+                       multiple_crossings=0, samples=None)
         else:
-            ls, rng = point(iu, neighbour)
+            ls, rng = point(iu)
             rec = estimate_point(ls, rng, settings, neighbour)
             rec["samples"] = ls.record()
         done[iu] = rec
@@ -540,6 +537,8 @@ def _column(job, on_point=None):
 def _saturated_bisection(top, neighbour, point, settings):
     """The lowest index in ``[0, top]`` whose screen finds P_G = 1, by bisection.
 
+    ``point(i)`` gives the (recording) limit state and the column's generator at index ``i``.
+
     ``neighbour`` (index ``top + 1``) is at P_G = 1.  Returns ``(lowest, probes)``: ``lowest``
     is ``top + 1`` when the screen at ``top`` does not find 1; ``probes`` maps each probed
     index that the screen found at 1 to its record (what :func:`estimate_point` returns there
@@ -551,7 +550,7 @@ def _saturated_bisection(top, neighbour, point, settings):
     # probe top first: in most columns P_G = 1 ends within a few points of the neighbour
     trial = top
     while hi - lo > 1:
-        ls, rng = point(trial, neighbour)
+        ls, rng = point(trial)
         calls0 = ls.n_calls
         direction = np.array(neighbour["direction"], dtype=float)
         rec = _screen(ls, rng, settings, direction)
