@@ -23,6 +23,7 @@ from rosbags.typesys import get_types_from_msg
 
 from cw_ros.files import load_yaml, read_text
 from cw_ros.bags.mcap_scan import McapScan, cdr_check
+from cw_ros.bags.samples import CDR_LE_HEADER, wind_sample_size
 from cw_ros.bags.types import typestore
 
 
@@ -275,11 +276,10 @@ def _wind_sample_decodes(data):
     float32), so the damage check of a raw read can skip the decode; anything else (another
     encoding, a short or long payload) is decoded as before.  False never means "damaged".
     """
-    if len(data) < 20 or bytes(data[:4]) != b"\x00\x01\x00\x00":
+    if len(data) < 20 or bytes(data[:4]) != CDR_LE_HEADER:
         return False
     length = int.from_bytes(data[12:16], "little")
-    body = 12 + length
-    if length < 1 or len(data) != 4 + body + (-body) % 4 + 12 or data[15 + length] != 0:
+    if length < 1 or len(data) != wind_sample_size(length) or data[15 + length] != 0:
         return False
     try:
         bytes(data[16:15 + length]).decode("utf-8")

@@ -15,7 +15,17 @@ The CDR layout (little-endian CDR, ``00 01 00 00`` encapsulation header; offsets
 
 import numpy as np
 
-_HEADER = b"\x00\x01\x00\x00"   # CDR_LE, no options
+CDR_LE_HEADER = b"\x00\x01\x00\x00"   # CDR_LE, no options
+
+
+def wind_sample_size(length):
+    """Bytes of a little-endian WindSample whose frame_id takes ``length`` bytes (NUL included).
+
+    The layout of the module notes: header, stamp, string length and string, padding to 4,
+    three float32.
+    """
+    body = 12 + length
+    return 4 + body + (-body) % 4 + 12
 
 
 def decode_wind_samples(raws, frame_id):
@@ -37,16 +47,15 @@ def decode_wind_samples(raws, frame_id):
     """
     name = frame_id.encode()
     length = len(name) + 1
-    body = 12 + length
-    floats = 4 + body + (-body) % 4
-    size = floats + 12
+    size = wind_sample_size(length)
+    floats = size - 12
     n = len(raws)
     if n == 0:
         return tuple(np.empty(0) for _ in range(4))
     if any(len(r) != size for r in raws):
         return None
     rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(n, size)
-    expected = np.frombuffer(_HEADER + b"\x00" * 8 + length.to_bytes(4, "little") + name
+    expected = np.frombuffer(CDR_LE_HEADER + b"\x00" * 8 + length.to_bytes(4, "little") + name
                              + b"\x00", dtype=np.uint8)
     head = rows[:, :16 + length]
     if not (np.array_equal(head[:, :4], np.broadcast_to(expected[:4], (n, 4)))
