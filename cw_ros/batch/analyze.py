@@ -30,7 +30,8 @@ from cw_ros.messages import (LEVEL_NAMES, as_received, stamp_seconds, statistics
                              warning_fields)
 from cw_ros.warning.site import load_site
 from cw_ros.warning.skipping import SkippingMonitor
-from cw_ros.wind.batch_statistics import RecordStatistics, all_accepted
+from cw_ros.warning.raw_table import risk_raw_table
+from cw_ros.wind.batch_statistics import DIRECTION, MEAN, TI, RecordStatistics, all_accepted
 
 HEARTBEAT_PERIOD = 1.0  # s, wind_warning's default heartbeat_period
 WIND_SAMPLE = "cw_msgs/msg/WindSample"
@@ -253,7 +254,10 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
                              statistics_fields(site.site_id, anemometer_id, snapshot, time))
             result.add_statistics(received.stamp, received.mean_speed, received.max_gust,
                                   anemometer_id)
+            row = getattr(scheduler.statistics[anemometer_id], "last_row", None)
             for p, monitor in monitors.items():
+                if row is not None and isinstance(monitor, SkippingMonitor):
+                    monitor.set_row(anemometer_id, received, row)
                 decision, changed = monitor.on_snapshot(anemometer_id, received, received.stamp)
                 if changed:
                     record(p, decision, received.stamp, log_ns)
@@ -309,6 +313,7 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         if fast if batch_statistics is None else batch_statistics:
             rows = _batch_records(bag, by_topic, scheduler, weibull=writer is not None)
         if rows is not None:
+            _raw_tables(site, scheduler, monitors.values())
             # every record all accepted: the statistics are the one-pass arrays (exact), the
             # timers, the scheduler and the monitors run as below on their snapshots
             for anemometer_id, log_time, t, u, d, g in rows:
@@ -388,6 +393,27 @@ def _batch_records(bag, by_topic, scheduler, weibull):
         columns[anemometer_id] = iter(zip(log_times, *(x.tolist() for x in decoded)))
     scheduler.statistics.update(replacements)
     return [(a, *next(columns[a])) for a in order]
+
+
+def _raw_tables(site, scheduler, monitors):
+    """Give each skipping monitor the policy's raw levels of every record's snapshots.
+
+    The rows are the one-pass statistics after each sample, rounded to float32 as
+    :func:`~cw_ros.messages.as_received` rounds them (the values the monitor decides on).
+    """
+    for monitor in monitors:
+        if not (isinstance(monitor, SkippingMonitor) and monitor.enabled):
+            continue
+        engine = monitor.engine
+        for a in site.anemometers:
+            stats = scheduler.statistics.get(a.id)
+            if not isinstance(stats, RecordStatistics):
+                continue
+            rows = stats.rows().astype(np.float32).astype(float)
+            table = risk_raw_table(engine.policy, site, engine.surfaces, engine.road_condition,
+                                   a, rows[:, MEAN], rows[:, TI], rows[:, DIRECTION])
+            if table is not None:
+                monitor.set_table(a.id, table, engine.road_condition)
 
 
 def result_from_recording(bag, warning_topic="/wind_warning",

@@ -53,7 +53,7 @@ import numpy as np
 
 from cw_ros.messages import RESTRICTED
 from cw_ros.warning.monitor import WarningMonitor
-from cw_ros.warning.policies import PEAK_FACTOR, Inputs, RiskPolicy
+from cw_ros.warning.policies import PEAK_FACTOR, Inputs, Raw, RiskPolicy
 from cw_ros.wind.profile import turbulence_intensity
 
 
@@ -85,6 +85,20 @@ class SkippingMonitor(WarningMonitor):
         self._limit_surfaces = {}
         self.evaluated = 0
         self.skipped = 0
+        # anemometer id -> (RawTable, road condition): the policy's raw levels of a whole
+        # record (cw_ros.warning.raw_table), used where certain; _rows: anemometer id ->
+        # (snapshot, row of the table it is)
+        self._tables = {}
+        self._rows = {}
+        self.from_table = 0
+
+    def set_table(self, anemometer_id, table, condition):
+        """Use ``table`` (:class:`~cw_ros.warning.raw_table.RawTable`) for this anemometer."""
+        self._tables[anemometer_id] = (table, condition)
+
+    def set_row(self, anemometer_id, snapshot, row):
+        """``snapshot`` (the next one :meth:`on_snapshot` gets) is row ``row`` of the table."""
+        self._rows[anemometer_id] = (snapshot, row)
 
     @property
     def counts(self):
@@ -137,13 +151,19 @@ class SkippingMonitor(WarningMonitor):
                 levels.append(None)
                 continue
             best = max(usable, key=lambda r: (r.level, _finite_or(r.severity)))
+            if best.level == RESTRICTED and len(usable) > 1 and _near_tie(best, usable):
+                # which anemometer's limit counts rests on severities equal to the table's
+                # rounding: decide it on the policy's own numbers
+                exact = [self._raws(a, s, condition, exact=True)[c.name] for a, s in valid]
+                usable = [r for r in exact if not r.fail_safe]
+                best = max(usable, key=lambda r: (r.level, _finite_or(r.severity)))
             levels.append(best.level)
             if best.level == RESTRICTED:
                 limits[c.name] = best.speed_limit
         key = (tuple((a.id, int(s.quality)) for a, s in valid), condition, tuple(levels))
         return key, limits
 
-    def _raws(self, a, s, condition):
+    def _raws(self, a, s, condition, exact=False):
         """Class -> the policy's ``Raw`` at snapshot ``s`` of anemometer ``a``, once per snapshot.
 
         The inputs are exactly those of the engine's ``_assess``.  Under the risk policy a
@@ -151,9 +171,25 @@ class SkippingMonitor(WarningMonitor):
         a surface lookup when the bound of :class:`_LevelBound` proves it.
         """
         cached = self._raw.get(a.id)
-        if cached is not None and cached[0] is s and cached[1] == condition:
+        if not exact and cached is not None and cached[0] is s and cached[1] == condition:
             return cached[2]
         engine = self.engine
+        table, row = None, None
+        if not exact and a.id in self._tables and self._tables[a.id][1] == condition:
+            hint = self._rows.get(a.id)
+            if hint is not None and hint[0] is s:
+                table, row = self._tables[a.id][0], hint[1]
+        if table is not None:
+            by_class = {}
+            for c in engine.site.classes:
+                entry = table.entry(c.name, row) if c.name in table.certain else None
+                if entry is None:
+                    break
+                by_class[c.name] = Raw(entry[0], False, entry[2], entry[1], None)
+            else:
+                self.from_table += 1
+                self._raw[a.id] = (s, condition, by_class)
+                return by_class
         angles = engine._angles(s)[0]
         by_class = {}
         for c in engine.site.classes:
@@ -264,6 +300,15 @@ class _LevelBound:
         else:
             self._ref.pop(anemometer_id, None)
         return raw
+
+
+def _near_tie(best, usable):
+    """Another RESTRICTED raw with another limit whose severity is within rounding of ``best``'s."""
+    for r in usable:
+        if r is not best and r.level == RESTRICTED and r.speed_limit != best.speed_limit \
+                and abs(r.severity - best.severity) <= 1e-8 * abs(best.severity):
+            return True
+    return False
 
 
 def _cell(axis, x):

@@ -400,6 +400,11 @@ class RecordStatistics:
         self._fit = (-1, (math.nan, math.nan))
         self._angle = (math.nan, math.nan)   # (direction, wind angle) of the last snapshot
         self._i = -1
+        self.last_row = -1
+
+    def rows(self):
+        """Per sample the snapshot fields after it: ``(n, 10)`` columns ``MEAN`` .. ``EXPECTED``."""
+        return self._out
 
     def update(self, t, speed, direction=math.nan, gust=math.nan, now=None):
         """Take the record's next sample (it must be ``t``); always accepted."""
@@ -440,7 +445,7 @@ class RecordStatistics:
     def snapshot(self, now=None):
         """The :class:`~cw_ros.wind.statistics.WindSnapshot` after the current sample."""
         nan = math.nan
-        i = self._i
+        i = self.last_row = self._i   # the row of the arrays this snapshot holds (-1: none)
         shape, scale = self.weibull() if self._weibull else (nan, nan)
         if i < 0:
             return WindSnapshot(QUALITY_STALE, self.window, 0, 0, nan, nan, nan, nan, nan, nan,
