@@ -52,6 +52,20 @@ def stamp_seconds(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+def stamp_round_trip(seconds):
+    """``stamp_seconds`` of ``stamp_fields`` over an array: the stamp a receiver reads back.
+
+    The same operations element by element (``np.rint`` rounds half to even as ``round``).
+    """
+    seconds = np.maximum(0.0, np.asarray(seconds, dtype=float))
+    sec = np.floor(seconds)
+    nanosec = np.rint((seconds - sec) * 1e9)
+    carry = nanosec >= 1e9
+    sec = np.where(carry, sec + 1.0, sec)
+    nanosec = np.where(carry, nanosec - 1e9, nanosec)
+    return sec + nanosec * 1e-9
+
+
 def header_fields(seconds, frame_id):
     """``std_msgs/Header`` fields."""
     return {"stamp": stamp_fields(seconds), "frame_id": str(frame_id)}

@@ -25,6 +25,7 @@ import numpy as np
 from cw_ros.bags.reader import BagError, read_messages, require_messages
 from cw_ros.bags.samples import decode_wind_samples
 from cw_ros.bags.writer import BagWriter, qos
+from cw_ros.batch.quiet import QuietRuns
 from cw_ros.warning.chain import StatisticsSettings, build_monitor, build_scheduler
 from cw_ros.messages import (LEVEL_NAMES, as_received, stamp_seconds, statistics_fields,
                              warning_fields)
@@ -75,6 +76,7 @@ class AnalysisResult:
     missing_surfaces: dict = dataclasses.field(default_factory=dict)  # class -> path
     # policy -> SkippingMonitor.counts (full and skipped engine evaluations; fast=True only)
     evaluations: dict = dataclasses.field(default_factory=dict)
+    bulk_samples: int = 0   # samples applied in quiet stretches (cw_ros.batch.quiet)
     _previous: dict = dataclasses.field(default_factory=dict, repr=False)
 
     @classmethod
@@ -172,7 +174,7 @@ class _Timer:
 
 def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSettings(),
             surfaces_dir=None, heartbeat_period=HEARTBEAT_PERIOD, plot=True, fast=True,
-            skip_repeats=None, batch_statistics=None):
+            skip_repeats=None, batch_statistics=None, bulk=None):
     """Analyse ``bag`` for the site in ``site_file`` under each policy; see the module docstring.
 
     Parameters
@@ -207,6 +209,10 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         (:mod:`cw_ros.wind.batch_statistics`, bit-identical snapshots) instead of sample by
         sample (default: ``fast``).  Only for an intact bag whose every sample the nodes would
         accept; otherwise, and with False, the streaming ``RollingWindStatistics``.
+    bulk : bool, optional
+        Apply the quiet stretches of the record in bulk (:mod:`cw_ros.batch.quiet`; default:
+        ``fast``).  Only with the one-pass statistics, nothing written (``out`` None) and
+        every policy with a raw table (risk); otherwise sample by sample.
 
     Returns
     -------
@@ -316,8 +322,24 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
             _raw_tables(site, scheduler, monitors.values())
             # every record all accepted: the statistics are the one-pass arrays (exact), the
             # timers, the scheduler and the monitors run as below on their snapshots
-            for anemometer_id, log_time, t, u, d, g in rows:
-                add_sample(anemometer_id, log_time * 1e-9, log_time, t, u, d, g, None)
+            order, local, log_times, columns = rows
+            ids = [a.id for a in site.anemometers]
+
+            def exact(i):
+                a = ids[order[i]]
+                logs, t, u, d, g = columns[a]
+                j = local[i]
+                add_sample(a, logs[j] * 1e-9, logs[j], t[j], u[j], d[j], g[j], None)
+
+            quiet = _quiet_runs(site, scheduler, monitors.values(), tick, heartbeat, result,
+                                rows) if (fast if bulk is None else bulk) and writer is None \
+                else None
+            if quiet is not None:
+                quiet.run(exact)
+                result.bulk_samples = quiet.bulk_samples
+            else:
+                for i in range(len(order)):
+                    exact(i)
             rows = ()
         for message in read_messages(bag, topics=None) if rows is None else ():
             anemometer_id = by_topic.get(_norm(message.topic))
@@ -390,9 +412,41 @@ def _batch_records(bag, by_topic, scheduler, weibull):
                             max_speed=like.max_speed):
             return None
         replacements[anemometer_id] = RecordStatistics(like, *decoded, weibull=weibull)
-        columns[anemometer_id] = iter(zip(log_times, *(x.tolist() for x in decoded)))
+        columns[anemometer_id] = (log_times, *(x.tolist() for x in decoded))
     scheduler.statistics.update(replacements)
-    return [(a, *next(columns[a])) for a in order]
+    index = {a: k for k, a in enumerate(scheduler.statistics)}
+    codes = np.array([index[a] for a in order], dtype=np.int64)
+    local = np.zeros(codes.size, dtype=np.int64)
+    all_logs = np.zeros(codes.size, dtype=np.int64)
+    for a, (logs, *_) in columns.items():
+        pos = np.flatnonzero(codes == index[a])
+        local[pos] = np.arange(pos.size)
+        all_logs[pos] = logs
+    return codes, local, all_logs, columns
+
+
+def _quiet_runs(site, scheduler, monitors, tick, heartbeat, result, rows):
+    """A :class:`~cw_ros.batch.quiet.QuietRuns` over the records, or None where it does not apply.
+
+    It does not apply where some monitor lacks a raw table for an anemometer (a policy other
+    than risk, a site with sections) or the statistics fit the Weibull distribution (written).
+    """
+    monitors = list(monitors)
+    for m in monitors:
+        if not (isinstance(m, SkippingMonitor) and m.enabled):
+            return None
+        for a in site.anemometers:
+            entry = m._tables.get(a.id)
+            if entry is None or entry[1] != m.engine.road_condition or \
+                    set(entry[0].certain) != set(site.class_names):
+                return None
+    if [a.id for a in site.anemometers] != list(scheduler.statistics) or any(
+            not isinstance(s, RecordStatistics) or s._weibull
+            for s in scheduler.statistics.values()):
+        return None
+    order, local, log_times, _ = rows
+    return QuietRuns(site, scheduler, monitors, tick, heartbeat, result, order, local,
+                     log_times)
 
 
 def _raw_tables(site, scheduler, monitors):

@@ -444,16 +444,37 @@ class RecordStatistics:
 
     def snapshot(self, now=None):
         """The :class:`~cw_ros.wind.statistics.WindSnapshot` after the current sample."""
+        self.last_row = self._i   # the row of the arrays this snapshot holds (-1: none)
+        shape, scale = self.weibull() if self._weibull else (math.nan, math.nan)
+        return self.snapshot_at(self._i, now, shape, scale)
+
+    def advance_to(self, i):
+        """Take the record's samples up to row ``i`` at once (as :meth:`update` one by one)."""
+        if not (self._i <= i < self._t.size):
+            raise ValueError(f"i: {i!r} is before the current row {self._i} or past the record")
+        self._i = i
+        self.stamp = float(self._t[i]) if i >= 0 else math.nan
+
+    def quality_at(self, rows, now):
+        """The snapshots' ``quality`` after each of ``rows`` (>= 0) taken at ``now`` (arrays)."""
+        n = self._count[rows]
+        expected = self._out[rows, EXPECTED]
+        with np.errstate(invalid="ignore"):
+            degraded = np.isnan(expected) | (n < self.min_coverage * expected)
+            stale = ~(now - self._t[rows] <= self.stale_after)
+        return np.where(stale, QUALITY_STALE, np.where(degraded, QUALITY_DEGRADED, QUALITY_OK))
+
+    def snapshot_at(self, i, now=None, shape=math.nan, scale=math.nan):
+        """The snapshot after row ``i`` (``-1``: before any sample), Weibull fields given."""
         nan = math.nan
-        i = self.last_row = self._i   # the row of the arrays this snapshot holds (-1: none)
-        shape, scale = self.weibull() if self._weibull else (nan, nan)
         if i < 0:
             return WindSnapshot(QUALITY_STALE, self.window, 0, 0, nan, nan, nan, nan, nan, nan,
-                                nan, shape, scale, nan, nan, nan, self.stamp)
+                                nan, shape, scale, nan, nan, nan, math.nan)
+        stamp = float(self._t[i])
         row = self._out[i]
         n = int(self._count[i])
         expected = row[EXPECTED]
-        if now is not None and not now - self.stamp <= self.stale_after:
+        if now is not None and not now - stamp <= self.stale_after:
             quality = QUALITY_STALE
         elif math.isnan(expected) or n < self.min_coverage * expected:
             quality = QUALITY_DEGRADED
@@ -465,4 +486,4 @@ class RecordStatistics:
         return WindSnapshot(quality, self.window, n, 0, float(row[MEAN]), float(row[STD]),
                             float(row[TI]), float(row[MAX_GUST]), float(row[GUST_FACTOR]),
                             direction, self._angle[1], shape, scale, float(row[RATE]),
-                            float(row[DURATION]), float(row[AMPLITUDE]), self.stamp)
+                            float(row[DURATION]), float(row[AMPLITUDE]), stamp)
