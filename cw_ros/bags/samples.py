@@ -46,15 +46,31 @@ def decode_wind_samples(raws, frame_id):
         counts such a sample as the nodes do).
     """
     name = frame_id.encode()
-    length = len(name) + 1
-    size = wind_sample_size(length)
-    floats = size - 12
+    size = wind_sample_size(len(name) + 1)
     n = len(raws)
     if n == 0:
         return tuple(np.empty(0) for _ in range(4))
     if any(len(r) != size for r in raws):
         return None
-    rows = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(n, size)
+    return decode_wind_rows(np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(n, size),
+                            frame_id)
+
+
+def decode_wind_rows(rows, frame_id):
+    """:func:`decode_wind_samples` of messages given as the rows of a uint8 matrix.
+
+    ``rows`` has shape ``(n, size)``, one serialised message per row; None unless ``size`` is
+    the WindSample size of ``frame_id`` and every row is such a WindSample of that frame_id.
+    """
+    name = frame_id.encode()
+    length = len(name) + 1
+    size = wind_sample_size(length)
+    floats = size - 12
+    n = rows.shape[0]
+    if n == 0:
+        return tuple(np.empty(0) for _ in range(4))
+    if rows.ndim != 2 or rows.shape[1] != size:
+        return None
     expected = np.frombuffer(CDR_LE_HEADER + b"\x00" * 8 + length.to_bytes(4, "little") + name
                              + b"\x00", dtype=np.uint8)
     head = rows[:, :16 + length]

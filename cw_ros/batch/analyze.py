@@ -22,7 +22,9 @@ import pathlib
 
 import numpy as np
 
-from cw_ros.bags.reader import BagError, read_messages, require_messages
+from cw_ros.bags.mcap_bulk import read_wind_samples
+from cw_ros.bags.reader import (BagError, _metadata_count, bag_files, read_messages,
+                                require_messages)
 from cw_ros.bags.samples import decode_wind_samples
 from cw_ros.bags.writer import BagWriter, qos
 from cw_ros.batch.quiet import QuietRuns
@@ -387,35 +389,25 @@ def _batch_records(bag, by_topic, scheduler, weibull):
     as the nodes do.  Bags of more than ``MAX_BATCH_SAMPLES`` site samples stream too (the
     arrays hold about 110 bytes per sample, the raw messages their size).
     """
-    records, order = {}, []
-    try:
-        for message in read_messages(bag, topics=None, deserialize=False):
-            anemometer_id = by_topic.get(_norm(message.topic))
-            if anemometer_id is None:
-                continue
-            if message.msgtype != WIND_SAMPLE or len(order) >= MAX_BATCH_SAMPLES:
-                return None
-            data, log_times = records.setdefault(anemometer_id, ([], []))
-            data.append(message.message)
-            log_times.append(message.log_time)
-            order.append(anemometer_id)
-    except BagError:
-        return None      # damage: the streaming path reports it (and what decodes) exactly
-    replacements, columns = {}, {}
-    for anemometer_id, (data, log_times) in records.items():
-        like = scheduler.statistics[anemometer_id]
-        decoded = decode_wind_samples(data, anemometer_id)
-        if decoded is None:
+    records, order = _bulk_records(bag, by_topic), None
+    if records is None:
+        records, order = _scanned_records(bag, by_topic)
+        if records is None:
             return None
+    else:
+        records, order = records
+    replacements, columns = {}, {}
+    for anemometer_id, (log_times, *decoded) in records.items():
+        like = scheduler.statistics[anemometer_id]
         now = np.asarray(log_times, dtype=np.int64) * 1e-9
         if not all_accepted(*decoded, now=now, future_tolerance=like.future_tolerance,
                             max_speed=like.max_speed):
             return None
         replacements[anemometer_id] = RecordStatistics(like, *decoded, weibull=weibull)
-        columns[anemometer_id] = (log_times, *(x.tolist() for x in decoded))
+        columns[anemometer_id] = tuple(np.asarray(x).tolist() for x in (log_times, *decoded))
     scheduler.statistics.update(replacements)
     index = {a: k for k, a in enumerate(scheduler.statistics)}
-    codes = np.array([index[a] for a in order], dtype=np.int64)
+    codes = order(index)
     local = np.zeros(codes.size, dtype=np.int64)
     all_logs = np.zeros(codes.size, dtype=np.int64)
     for a, (logs, *_) in columns.items():
@@ -423,6 +415,68 @@ def _batch_records(bag, by_topic, scheduler, weibull):
         local[pos] = np.arange(pos.size)
         all_logs[pos] = logs
     return codes, local, all_logs, columns
+
+
+def _bulk_records(bag, by_topic):
+    """``(records, order)`` of an intact MCAP bag read in bulk (:mod:`cw_ros.bags.mcap_bulk`).
+
+    ``records``: anemometer -> ``(log_times, t, speed, direction, gust)`` arrays;
+    ``order(index)``: each sample's code under ``index`` (anemometer -> code) in file order.
+    None where the bulk reader does not vouch for the bag (the scanner reads it then).
+    """
+    try:
+        storage, files = bag_files(bag)
+    except BagError:
+        return None
+    if storage != "mcap":
+        return None
+    found = read_wind_samples(files, {t: a for t, a in by_topic.items()},
+                              metadata_count=_metadata_count(bag))
+    if found is None:
+        return None
+    codes, columns = found
+    if codes.size == 0 or codes.size > MAX_BATCH_SAMPLES:
+        return None
+    names = list(by_topic)
+    records = {}
+    for topic, value in columns.items():
+        if value[0].size:
+            if by_topic[topic] in records:
+                return None     # two topics of one anemometer: the scanner's path merges them
+            records[by_topic[topic]] = value
+    ids = np.array([by_topic[t] for t in names], dtype=object)
+
+    def order(index):
+        return np.array([index[a] for a in ids], dtype=np.int64)[codes]
+    return records, order
+
+
+def _scanned_records(bag, by_topic):
+    """``(records, order)`` as :func:`_bulk_records`, through the damage-tolerant scanner."""
+    raws, order = {}, []
+    try:
+        for message in read_messages(bag, topics=None, deserialize=False):
+            anemometer_id = by_topic.get(_norm(message.topic))
+            if anemometer_id is None:
+                continue
+            if message.msgtype != WIND_SAMPLE or len(order) >= MAX_BATCH_SAMPLES:
+                return None, None
+            data, log_times = raws.setdefault(anemometer_id, ([], []))
+            data.append(message.message)
+            log_times.append(message.log_time)
+            order.append(anemometer_id)
+    except BagError:
+        return None, None  # damage: the streaming path reports it (and what decodes) exactly
+    records = {}
+    for anemometer_id, (data, log_times) in raws.items():
+        decoded = decode_wind_samples(data, anemometer_id)
+        if decoded is None:
+            return None, None
+        records[anemometer_id] = (np.asarray(log_times, dtype=np.int64), *decoded)
+
+    def codes(index):
+        return np.array([index[a] for a in order], dtype=np.int64)
+    return records, codes
 
 
 def _quiet_runs(site, scheduler, monitors, tick, heartbeat, result, rows):
