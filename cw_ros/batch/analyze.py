@@ -27,7 +27,7 @@ from cw_ros.bags.reader import (BagError, _metadata_count, bag_files, read_messa
                                 require_messages)
 from cw_ros.bags.samples import decode_wind_samples
 from cw_ros.bags.writer import BagWriter, qos
-from cw_ros.batch.quiet import QuietRuns
+from cw_ros.batch.quiet import QuietRuns, emissions
 from cw_ros.warning.chain import StatisticsSettings, build_monitor, build_scheduler
 from cw_ros.messages import (LEVEL_NAMES, as_received, stamp_seconds, statistics_fields,
                              warning_fields)
@@ -220,8 +220,16 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
     -------
     AnalysisResult
     """
-    require_messages(bag)   # a missing or empty bag: BagError before any output is written
+    # a missing or empty bag: BagError before any output is written; an MCAP bag whose files
+    # are there is proved to hold messages by the bulk read below, or else checked here
+    one_pass = fast if batch_statistics is None else batch_statistics
+    if not (one_pass and _mcap_files_present(bag)):
+        require_messages(bag)
     site = site_file if hasattr(site_file, "anemometers") else load_site(site_file)
+    by_topic = {_norm(a.topic): a.id for a in site.anemometers}
+    bulk = _bulk_records(bag, by_topic) if one_pass else None
+    if one_pass and bulk is None:
+        require_messages(bag)
     monitors = {}
     for policy in policies:
         _, monitor = build_monitor(site, policy=policy, surfaces_dir=surfaces_dir)
@@ -236,7 +244,6 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
     for monitor in monitors.values():
         result.missing_surfaces.update(monitor.missing_surfaces)
     scheduler = build_scheduler(site, settings)
-    by_topic = {_norm(a.topic): a.id for a in site.anemometers}
     writer = None
     if out is not None:
         out = pathlib.Path(out)
@@ -318,8 +325,9 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
 
     try:
         rows = None
-        if fast if batch_statistics is None else batch_statistics:
-            rows = _batch_records(bag, by_topic, scheduler, weibull=writer is not None)
+        if one_pass:
+            rows = _batch_records(bag, by_topic, scheduler, weibull=writer is not None,
+                                  bulk=bulk)
         if rows is not None:
             _raw_tables(site, scheduler, monitors.values())
             # every record all accepted: the statistics are the one-pass arrays (exact), the
@@ -377,7 +385,7 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
     return result
 
 
-def _batch_records(bag, by_topic, scheduler, weibull):
+def _batch_records(bag, by_topic, scheduler, weibull, bulk=None):
     """The site's samples as ``(anemometer, log_time, t, u, d, g)`` rows in file order, or None.
 
     With the rows, the scheduler's statistics are replaced by one-pass
@@ -387,9 +395,10 @@ def _batch_records(bag, by_topic, scheduler, weibull):
     the site's topics is a WindSample of its anemometer's frame_id and every sample would be
     accepted at the log time it arrives: then the streaming path must count what it rejects,
     as the nodes do.  Bags of more than ``MAX_BATCH_SAMPLES`` site samples stream too (the
-    arrays hold about 110 bytes per sample, the raw messages their size).
+    arrays hold about 110 bytes per sample, the raw messages their size).  ``bulk``: the
+    bag's :func:`_bulk_records` (None: the scanner reads it).
     """
-    records, order = _bulk_records(bag, by_topic), None
+    records, order = bulk, None
     if records is None:
         records, order = _scanned_records(bag, by_topic)
         if records is None:
@@ -415,6 +424,15 @@ def _batch_records(bag, by_topic, scheduler, weibull):
         local[pos] = np.arange(pos.size)
         all_logs[pos] = logs
     return codes, local, all_logs, columns
+
+
+def _mcap_files_present(bag):
+    """The bag is MCAP and every file it names is there and not empty."""
+    try:
+        storage, files = bag_files(bag)
+    except BagError:
+        return False
+    return storage == "mcap" and all(f.is_file() and f.stat().st_size > 0 for f in files)
 
 
 def _bulk_records(bag, by_topic):
@@ -518,8 +536,11 @@ def _raw_tables(site, scheduler, monitors):
             if not isinstance(stats, RecordStatistics):
                 continue
             rows = stats.rows().astype(np.float32).astype(float)
+            # only the rows that become snapshots (the sample before each boundary crossing)
+            emit = emissions(stats._t, scheduler.period)[0]
             table = risk_raw_table(engine.policy, site, engine.surfaces, engine.road_condition,
-                                   a, rows[:, MEAN], rows[:, TI], rows[:, DIRECTION])
+                                   a, rows[:, MEAN], rows[:, TI], rows[:, DIRECTION],
+                                   rows=np.flatnonzero(emit) - 1)
             if table is not None:
                 monitor.set_table(a.id, table, engine.road_condition)
 

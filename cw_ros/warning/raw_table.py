@@ -60,7 +60,8 @@ class RawTable:
                 float(self.severities[name][i]))
 
 
-def risk_raw_table(policy, site, surfaces, condition, anemometer, mean, ti, direction):
+def risk_raw_table(policy, site, surfaces, condition, anemometer, mean, ti, direction,
+                   rows=None):
     """The raw levels of every class at every row of one anemometer's snapshots, or None.
 
     Parameters
@@ -76,6 +77,8 @@ def risk_raw_table(policy, site, surfaces, condition, anemometer, mean, ti, dire
     mean, ti, direction : ndarray
         The snapshots' ``mean_speed``, ``turbulence_intensity`` and ``mean_direction`` as
         received (float32 values).
+    rows : ndarray of int, optional
+        Compute only these rows (the others are uncertain); default all.
 
     Returns
     -------
@@ -87,6 +90,10 @@ def risk_raw_table(policy, site, surfaces, condition, anemometer, mean, ti, dire
             type(policy)._to_surface_speed is not RiskPolicy._to_surface_speed:
         return None
     mean, ti, direction = (np.asarray(x, dtype=float) for x in (mean, ti, direction))
+    full = mean.size
+    if rows is not None:
+        rows = np.asarray(rows, dtype=np.int64)
+        mean, ti, direction = mean[rows], ti[rows], direction[rows]
     alpha = wind_angle(direction, site.bearing)
     first = fold_angle(alpha)
     angles = [first]
@@ -127,7 +134,8 @@ def risk_raw_table(policy, site, surfaces, condition, anemometer, mean, ti, dire
         known = inside | beyond
         u_in = np.where(known, np.minimum(u0, top), axis_u[0])
         a_in = [np.where(known, a, axis_a[0]) for a in angles]
-        logs = [surface._interp(table, u_in, np.full(n, v_ref), a)[:, col] for a in a_in]
+        plane = _plane(surface, table, col, v_ref)
+        logs = [_bilinear(surface, plane, u_in, a) for a in a_in]
         lp, worst_angle = logs[0], a_in[0]
         ok = known & (np.abs(lp - log_adv) > margin) & (np.abs(lp - log_res) > margin)
         tie = np.zeros(n, dtype=bool)
@@ -165,9 +173,42 @@ def risk_raw_table(policy, site, surfaces, condition, anemometer, mean, ti, dire
             restricted = np.isfinite(v_max) & (v_max >= th.min_speed)
             level[high] = np.where(restricted, RESTRICTED, CLOSED)
             limit[high] = np.where(restricted, np.minimum(v_max, v_ref), math.nan)
+        severity = np.exp(lp)
+        if rows is not None:
+            level, limit, severity, ok = (_scatter(x, rows, full, fill) for x, fill in (
+                (level, NONE), (limit, math.nan), (severity, math.nan), (ok, False)))
         levels[c.name], limits[c.name], certain[c.name] = level, limit, ok
-        severities[c.name] = np.exp(lp)
+        severities[c.name] = severity
     return RawTable(levels, limits, severities, certain)
+
+
+def _scatter(values, rows, size, fill):
+    out = np.full(size, fill, dtype=values.dtype)
+    out[rows] = values
+    return out
+
+
+def _plane(surface, table, col, v0):
+    """The log table at vehicle speed ``v0`` (inside the axis): linear between its nodes."""
+    axis_v = surface.vehicle_speed
+    iv = int(np.clip(np.searchsorted(axis_v, v0, side="right") - 1, 0, axis_v.size - 2))
+    tv = min(max((v0 - axis_v[iv]) / (axis_v[iv + 1] - axis_v[iv]), 0.0), 1.0)
+    return (1.0 - tv) * table[:, iv, :, col] + tv * table[:, iv + 1, :, col]
+
+
+def _bilinear(surface, plane, u0, alpha):
+    """``log P`` at ``(u0, alpha)`` on a plane of :func:`_plane`.
+
+    The surface's multilinear interpolant factored (equal to ``Surface._interp`` to rounding),
+    clamped to the axes as it clamps.
+    """
+    axis_u, axis_a = surface.mean_speed, surface.wind_angle
+    iu = np.clip(np.searchsorted(axis_u, u0, side="right") - 1, 0, axis_u.size - 2)
+    tu = np.clip((u0 - axis_u[iu]) / (axis_u[iu + 1] - axis_u[iu]), 0.0, 1.0)
+    ia = np.clip(np.searchsorted(axis_a, alpha, side="right") - 1, 0, axis_a.size - 2)
+    ta = np.clip((alpha - axis_a[ia]) / (axis_a[ia + 1] - axis_a[ia]), 0.0, 1.0)
+    return ((1.0 - tu) * (1.0 - ta) * plane[iu, ia] + (1.0 - tu) * ta * plane[iu, ia + 1]
+            + tu * (1.0 - ta) * plane[iu + 1, ia] + tu * ta * plane[iu + 1, ia + 1])
 
 
 def _scan_excess(surface, table, col, u0, alpha):
