@@ -6,7 +6,11 @@ cw_ros.wind.batch_statistics where the bag allows it), with the streaming statis
 (batch_statistics=False: RollingWindStatistics sample by sample, the path before the one-pass
 statistics) and writing its outputs as the command does (analysis bag and timeline, no plot).
 
-.venv/bin/python bench/bench_bags.py [BAG] [SITE]   (default: the shipped storm and site)
+analyze is also timed with ``bulk=False`` (every sample through the timers, the scheduler and
+the skipping monitor one by one: the path before cw_ros.batch.quiet).
+
+.venv/bin/python bench/bench_bags.py [--cpu] [BAG] [SITE]   (default: the shipped storm and
+site; --cpu: CPU time of the process instead of wall time, for a loaded machine)
 """
 
 import pathlib
@@ -23,18 +27,25 @@ from cw_ros.bags.types import typestore
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+CLOCK = time.perf_counter   # --cpu: time.process_time (CPU time of this process)
+
+
 def best_of(n, fn):
     times = []
     for _ in range(n):
-        start = time.perf_counter()
+        start = CLOCK()
         value = fn()
-        times.append(time.perf_counter() - start)
+        times.append(CLOCK() - start)
     return min(times), value
 
 
 def main():
-    bag = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "data" / "demo_storm"
-    site = pathlib.Path(sys.argv[2]) if len(sys.argv) > 2 else \
+    global CLOCK
+    args = [a for a in sys.argv[1:] if a != "--cpu"]
+    if len(args) != len(sys.argv) - 1:
+        CLOCK = time.process_time
+    bag = pathlib.Path(args[0]) if args else ROOT / "data" / "demo_storm"
+    site = pathlib.Path(args[1]) if len(args) > 1 else \
         ROOT / "config" / "sites" / "demo_viaduct.yaml"
     store = typestore()
 
@@ -55,18 +66,26 @@ def main():
     def run_streaming():
         return analyze(bag, site, plot=False, batch_statistics=False)
 
+    def run_per_sample():
+        return analyze(bag, site, plot=False, bulk=False)
+
     def run_written():
         with tempfile.TemporaryDirectory() as tmp:
             return analyze(bag, site, plot=False, out=tmp)
 
     t_rosbags, n = best_of(3, rosbags_read)
     t_own, n_own = best_of(3, own_read)
-    t_analyze, result = best_of(2, run_analyze)
+    run_analyze()      # loads the numba caches and the surfaces' imports once
+    t_analyze, result = best_of(3, run_analyze)
+    t_per_sample, per_sample = best_of(2, run_per_sample)
     t_streaming, streamed = best_of(2, run_streaming)
     t_written, written = best_of(2, run_written)
-    assert n == n_own == result.samples == streamed.samples == written.samples, \
+    assert n == n_own == result.samples == streamed.samples == written.samples == \
+        per_sample.samples, \
         (n, n_own, result.samples)
-    print(f"bag {bag} ({n} WindSample messages), site {site.name}")
+    print(f"bag {bag} ({n} WindSample messages), site {site.name}; "
+          f"{'CPU time of this process' if CLOCK is time.process_time else 'wall time'}, "
+          "best of 2-3")
     print(f"{'step':<46} {'samples/s':>12} {'ratio':>8}")
     print(f"{'rosbags AnyReader read + deserialise (baseline)':<46} {n / t_rosbags:12.0f} "
           f"{1.0:8.2f}")
@@ -74,6 +93,8 @@ def main():
           f"{t_rosbags / t_own:8.2f}")
     print(f"{'crosswind bags analyze (risk policy, no plot)':<46} {n / t_analyze:12.0f} "
           f"{t_rosbags / t_analyze:8.3f}")
+    print(f"{'  the same, quiet stretches sample by sample':<46} {n / t_per_sample:12.0f} "
+          f"{t_rosbags / t_per_sample:8.3f}")
     print(f"{'  the same, streaming statistics':<46} {n / t_streaming:12.0f} "
           f"{t_rosbags / t_streaming:8.3f}")
     print(f"{'  the same, writing analysis bag + timeline':<46} {n / t_written:12.0f} "
@@ -85,8 +106,9 @@ def main():
           f"evaluations, {counts['skipped']} skipped as repeats; class levels "
           f"{counts['levels_proved']} proved by the bound, {counts['levels_computed']} "
           f"looked up; speed limits {counts['limits_proved']} proved, "
-          f"{counts['limits_computed']} scanned)")
-    if len(sys.argv) <= 1:
+          f"{counts['limits_computed']} scanned; {result.bulk_samples} of {result.samples} "
+          "samples applied in quiet stretches)")
+    if not args:
         archive()
 
 

@@ -95,7 +95,7 @@ class QuietRuns:
         Each sample's log time, ns.
     """
 
-    MIN_WIDTH, MAX_WIDTH = 64, 1 << 15
+    MIN_WIDTH, MAX_WIDTH, MAX_BACKOFF = 64, 1 << 15, 256
 
     def __init__(self, site, scheduler, monitors, tick, heartbeat, result, order, local,
                  log_times):
@@ -138,17 +138,29 @@ class QuietRuns:
 
     # ---------------------------------------------------------------------------------
     def run(self, exact):
-        """Process every sample; ``exact(i)`` is ``analyze``'s sample-by-sample step."""
-        i, n, width = 0, self.order.size, self.MIN_WIDTH
+        """Process every sample; ``exact(i)`` is ``analyze``'s sample-by-sample step.
+
+        Where the record has no quiet stretches (a 10-min archive whose every sample follows a
+        silence longer than the monitors' ``stale_after``: the heartbeats re-evaluate between
+        samples), a failed search costs more than the sample: after each search that finds
+        nothing the next ``backoff`` samples (doubling, at most ``MAX_BACKOFF``) go straight
+        to the exact path.
+        """
+        i, n, width, backoff = 0, self.order.size, self.MIN_WIDTH, 1
         while i < n:
             end = min(n, i + width)
             q = self._quiet_prefix(i, end)
             if q > i:
                 self._apply(i, q)
                 self.bulk_samples += q - i
+                backoff = 1
             if q < end:
-                exact(q)
-                i, width = q + 1, max(self.MIN_WIDTH, width // 4)
+                stop = min(n, q + (backoff if q == i else 1))
+                for j in range(q, stop):
+                    exact(j)
+                if q == i:
+                    backoff = min(2 * backoff, self.MAX_BACKOFF)
+                i, width = stop, max(self.MIN_WIDTH, width // 4)
             else:
                 i, width = end, min(self.MAX_WIDTH, width * 2)
 
