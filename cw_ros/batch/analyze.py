@@ -223,11 +223,12 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
     # a missing or empty bag: BagError before any output is written; an MCAP bag whose files
     # are there is proved to hold messages by the bulk read below, or else checked here
     one_pass = fast if batch_statistics is None else batch_statistics
-    if not (one_pass and _mcap_files_present(bag)):
+    layout = _mcap_layout(bag) if one_pass else None
+    if layout is None:
         require_messages(bag)
     site = site_file if hasattr(site_file, "anemometers") else load_site(site_file)
     by_topic = {_norm(a.topic): a.id for a in site.anemometers}
-    bulk = _bulk_records(bag, by_topic) if one_pass else None
+    bulk = _bulk_records(layout, by_topic) if layout is not None else None
     if one_pass and bulk is None:
         require_messages(bag)
     monitors = {}
@@ -426,30 +427,28 @@ def _batch_records(bag, by_topic, scheduler, weibull, bulk=None):
     return codes, local, all_logs, columns
 
 
-def _mcap_files_present(bag):
-    """The bag is MCAP and every file it names is there and not empty."""
+def _mcap_layout(bag):
+    """``(files, metadata count)`` of an MCAP bag whose every file is there and not empty."""
     try:
         storage, files = bag_files(bag)
     except BagError:
-        return False
-    return storage == "mcap" and all(f.is_file() and f.stat().st_size > 0 for f in files)
+        return None
+    if storage != "mcap" or not all(f.is_file() and f.stat().st_size > 0 for f in files):
+        return None
+    return files, _metadata_count(bag)
 
 
-def _bulk_records(bag, by_topic):
+def _bulk_records(layout, by_topic):
     """``(records, order)`` of an intact MCAP bag read in bulk (:mod:`cw_ros.bags.mcap_bulk`).
+
+    ``layout``: the bag's :func:`_mcap_layout`.
 
     ``records``: anemometer -> ``(log_times, t, speed, direction, gust)`` arrays;
     ``order(index)``: each sample's code under ``index`` (anemometer -> code) in file order.
     None where the bulk reader does not vouch for the bag (the scanner reads it then).
     """
-    try:
-        storage, files = bag_files(bag)
-    except BagError:
-        return None
-    if storage != "mcap":
-        return None
-    found = read_wind_samples(files, {t: a for t, a in by_topic.items()},
-                              metadata_count=_metadata_count(bag))
+    files, count = layout
+    found = read_wind_samples(files, dict(by_topic), metadata_count=count)
     if found is None:
         return None
     codes, columns = found

@@ -290,8 +290,9 @@ class QuietRuns:
                 best = np.argmax(s_top, axis=0)          # the first of equal severities
                 cols = np.arange(n)
                 b_sev, b_lim = s_top[best, cols], lim[best, cols]
-                near = at_top & (np.abs(sev - b_sev[None, :]) <= 1e-8 * np.abs(b_sev)[None, :]) \
-                    & (lim != b_lim[None, :])
+                with np.errstate(invalid="ignore"):   # -inf - -inf where no anemometer
+                    near = at_top & (np.abs(sev - b_sev[None, :])
+                                     <= 1e-8 * np.abs(b_sev)[None, :]) & (lim != b_lim[None, :])
                 near[best, cols] = False
                 ok &= ~near.any(axis=0)
                 best_limit[name] = b_lim
