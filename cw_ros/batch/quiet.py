@@ -203,6 +203,8 @@ class QuietRuns:
             pe = np.flatnonzero(emit)
             ok = self._quiet_emissions(s + pe, dn_after[pe])
             quiet[pe] &= ok
+            # per emission of this window (in order): kept for _apply of a prefix of it
+            self._window = (s, dn_after[pe])
         bad = np.flatnonzero(~quiet)
         return s + int(bad[0]) if bad.size else e
 
@@ -327,10 +329,13 @@ class QuietRuns:
         emit = self.emit[s:q]
         pe = np.flatnonzero(emit)
         g = s + pe
-        # recompute the per-monitor limits and deadlines over exactly these emissions
+        # the per-monitor limits and deadlines of _quiet_prefix, over the first pe.size
+        # emissions of its window (the quiet prefix starts where the window starts)
         if pe.size:
-            dn = np.maximum(self.monitors[0]._data_now, np.maximum.accumulate(self.stamp[g]))
-            self._quiet_emissions(g, dn)
+            start, dn = self._window
+            if start != s:
+                raise RuntimeError(f"_apply({s}, {q}) after a search from {start}")
+            dn = dn[:pe.size]
         last_now = float(self.now[q - 1])
         for k, a in enumerate(self.ids):
             mine = np.flatnonzero(ks == k)
@@ -367,6 +372,8 @@ class QuietRuns:
         data_now = float(dn[-1])
         for m in self.monitors:
             best_limit, after = self._limits[id(m)]
+            best_limit = {name: limits[:pe.size] for name, limits in best_limit.items()}
+            after = after[:pe.size]
             for a, (snap, r) in newest.items():
                 m.snapshots[a] = snap
                 m.set_row(a, snap, r)
