@@ -228,8 +228,8 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         require_messages(bag)
     site = site_file if hasattr(site_file, "anemometers") else load_site(site_file)
     by_topic = {_norm(a.topic): a.id for a in site.anemometers}
-    bulk = _bulk_records(layout, by_topic) if layout is not None else None
-    if one_pass and bulk is None:
+    records = _bulk_records(layout, by_topic) if layout is not None else None
+    if one_pass and records is None:
         require_messages(bag)
     monitors = {}
     for policy in policies:
@@ -328,7 +328,7 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         rows = None
         if one_pass:
             rows = _batch_records(bag, by_topic, scheduler, weibull=writer is not None,
-                                  bulk=bulk)
+                                  bulk=records)
         if rows is not None:
             _raw_tables(site, scheduler, monitors.values())
             # every record all accepted: the statistics are the one-pass arrays (exact), the
