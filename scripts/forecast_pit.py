@@ -9,15 +9,26 @@ reliability diagram.
 
 Variants (the time-series model of the margin; everything else as shipped):
 
-- ``shipped``: ARIMA(2, 1, 0), no constant (``ForecastSettings()``);
+- ``shipped``: the structural model: damped trends ETS(A,Ad,N) of ``ln u0`` and of the
+  direction, the policy's reach at each path's direction, the innovations' correlation
+  between the anemometers estimated (``ForecastSettings()``);
+- ``structural-shared``: the same with fully shared innovations (``correlation=1``);
+- ``damped``: one damped trend of the margin ``ln u0 - ln u_reach`` itself
+  (``model="damped_trend"``), correlation estimated;
+- ``damped-shared``: the same with shared innovations;
+- ``arima``: ARIMA(2, 1, 0), no constant, innovations' correlation estimated
+  (``model="arima"``);
+- ``arima-shared``: the same with shared innovations (the first shipped model);
 - ``drift``: ARIMA(2, 1, 0) with a constant in the differences (the storm's trend goes on);
 - ``order10``: ARIMA(10, 1, 0): ten lags of 60 s span one 10-min averaging window, the memory
   of the moving mean;
 - ``order10-drift``: both;
-- ``d2``: ARIMA(2, 2, 0): the slope of ``ln u0`` goes on (a local linear trend).
+- ``d2``: ARIMA(2, 2, 0): the slope of ``ln u0`` goes on (a local linear trend);
+  ``drift``, ``order10``, ``order10-drift`` and ``d2`` with shared innovations, as they were
+  measured.
 
-The variants replace :meth:`ARModel.fit` in this process only; the node and ``crosswind bags
-backtest`` always run the shipped model.
+The variants replace settings (and for the last four :meth:`ARModel.fit`) in this process
+only; the node and ``crosswind bags backtest`` run what ``ForecastSettings()`` says.
 """
 
 import argparse
@@ -28,8 +39,15 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 SITE = ROOT / "config" / "sites" / "demo_viaduct.yaml"
-VARIANTS = {"shipped": (2, {}), "drift": (2, {"drift": True}), "order10": (10, {}),
-            "order10-drift": (10, {"drift": True}), "d2": (2, {"differences": 2})}
+ARIMA = {"model": "arima", "correlation": 1.0}
+#: variant -> (settings, options of ARModel.fit)
+VARIANTS = {"shipped": ({}, {}), "structural-shared": ({"correlation": 1.0}, {}),
+            "damped": ({"model": "damped_trend"}, {}),
+            "damped-shared": ({"model": "damped_trend", "correlation": 1.0}, {}),
+            "arima": ({"model": "arima"}, {}), "arima-shared": (ARIMA, {}),
+            "drift": (ARIMA, {"drift": True}), "order10": ({**ARIMA, "order": 10}, {}),
+            "order10-drift": ({**ARIMA, "order": 10}, {"drift": True}),
+            "d2": (ARIMA, {"differences": 2})}
 
 
 def main(argv=None):
@@ -49,11 +67,11 @@ def main(argv=None):
     parser.add_argument("bags", nargs="+")
     parser.add_argument("--variant", choices=sorted(VARIANTS), default="shipped")
     args = parser.parse_args(argv)
-    order, options = VARIANTS[args.variant]
+    changes, options = VARIANTS[args.variant]
     if options:
         fit = model.ARModel.fit.__func__
         model.ARModel.fit = classmethod(lambda cls, y, o, m: fit(cls, y, o, m, **options))
-    settings = dataclasses.replace(model.ForecastSettings(), order=order)
+    settings = dataclasses.replace(model.ForecastSettings(), **changes)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     site = load_site(SITE)
@@ -71,8 +89,8 @@ def main(argv=None):
     values = {h: np.vstack(v) for h, v in values.items()}
     scores = backtest(records, settings.horizons)
     plot_reliability(scores, out / f"reliability_{args.variant}.png")
-    text = (f"variant {args.variant}: ARIMA({order},{options.get('differences', 1)},0)"
-            f"{' with drift' if options.get('drift') else ''}; bags: {' '.join(args.bags)}\n"
+    text = (f"variant {args.variant}: {changes or 'as shipped'} {options or ''}; "
+            f"bags: {' '.join(args.bags)}\n"
             + pit_summary(values) + scores.summary())
     tmp = out / f".pit_{args.variant}.txt.tmp"
     tmp.write_text(text)

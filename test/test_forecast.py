@@ -12,8 +12,9 @@ import pytest
 from scipy import stats
 
 from cw_ros.batch.forecast import backtest, score, wilson
-from cw_ros.warning.forecast import (ARModel, ForecastScheduler, ForecastSettings,
-                                     WarningForecaster, raw_levels)
+from cw_ros.warning.forecast import (DAMPED_ALPHAS, DAMPED_BETA_FRACTIONS, DAMPED_PHIS,
+                                     ARModel, DampedTrend, ForecastScheduler, ForecastSettings,
+                                     WarningForecaster, innovation_correlation, raw_levels)
 from cw_ros.warning.site import load_site
 from cw_ros.wind.statistics import WindSnapshot
 
@@ -58,7 +59,7 @@ def _wyoming_forecaster(settings):
     return WarningForecaster(site, {}, settings=settings)
 
 
-def test_one_step_rise_probability_equals_the_closed_form():
+def test_one_step_rise_probability_of_the_arima_model_equals_the_closed_form():
     """With one grid step the rise is one step of the posterior predictive of a linear
     regression under the flat prior p(a, s^2) ~ 1/s^2: Student's t with the fit's residual
     degrees of freedom, centre m (the fitted one-step mean) and scale^2 = s^2 + x' Cov(a) x
@@ -70,7 +71,7 @@ def test_one_step_rise_probability_equals_the_closed_form():
     # recalibration on top is checked by its own test below)
     settings = ForecastSettings(period=600.0, step=600.0, horizons=(600.0,), max_horizon=600.0,
                                 history=600.0 * 42, min_points=30, n_paths=40000, seed=3,
-                                calibration=())
+                                calibration=(), model="arima", correlation=1.0)
     f = _wyoming_forecaster(settings)
     rng = np.random.default_rng(11)
     dy = [0.0, 0.0]
@@ -98,6 +99,120 @@ def test_one_step_rise_probability_equals_the_closed_form():
     p = forecast.classes[0].rise_probability[0]
     tolerance = 4 * math.sqrt(exact * (1 - exact) / settings.n_paths) + 1e-9
     assert abs(p - exact) < tolerance, (p, exact, normal)
+
+
+def _damped_reference(y):
+    """The damped trend's one-step errors, final state and SSE per (alpha, beta, phi), by
+    plain loops (the slow obvious version of DampedTrend.fit: Hyndman et al. 2008, table 2.3,
+    start from the least-squares line through the first ten values, scipy.stats.linregress)."""
+    line = stats.linregress(np.arange(10), y[:10])
+    out = []
+    for alpha in DAMPED_ALPHAS:
+        for fraction in DAMPED_BETA_FRACTIONS:
+            for phi in DAMPED_PHIS:
+                beta = alpha * fraction
+                level, slope, sse = line.intercept, line.slope, 0.0
+                for value in y[1:]:
+                    e = value - (level + phi * slope)
+                    sse += e * e
+                    level, slope = level + phi * slope + alpha * e, phi * slope + beta * e
+                out.append((alpha, beta, phi, level, slope, sse))
+    return out
+
+
+def test_damped_trend_fit_equals_the_plain_recursion():
+    rng = np.random.default_rng(4)
+    y = np.cumsum(0.01 + 0.02 * rng.standard_normal(120))
+    model = DampedTrend.fit(y, 30)
+    reference = np.array(_damped_reference(y))
+    order = np.lexsort((model.phi, model.beta, model.alpha))
+    mine = np.column_stack([model.alpha, model.beta, model.phi, model.level, model.slope,
+                            model.sse])[order]
+    ref = reference[np.lexsort((reference[:, 2], reference[:, 1], reference[:, 0]))]
+    np.testing.assert_allclose(mine, ref, rtol=1e-9, atol=1e-12)
+    assert model.errors == 119 and model.dof == 116
+
+
+def test_damped_trend_recovers_its_generating_parameters():
+    """A long series simulated from ETS(A,Ad,N) with (alpha, beta, phi) on the grid: the
+    posterior puts most of its weight within one grid step of each generating value."""
+    rng = np.random.default_rng(8)
+    alpha, beta, phi, s = 0.6, 0.06, 0.9, 0.01
+    level, slope, y = 0.0, 0.01, []
+    for _ in range(3000):
+        e = s * rng.standard_normal()
+        y.append(level + phi * slope + e)
+        level, slope = level + phi * slope + alpha * e, phi * slope + beta * e
+    model = DampedTrend.fit(np.array(y), 30)
+    near = (np.abs(model.alpha - alpha) <= 0.05 + 1e-9) & (
+        np.abs(model.beta / model.alpha - beta / alpha) <= 0.1 + 1e-9) & (
+        np.abs(model.phi - phi) <= 0.05 + 1e-9)
+    assert model.weights[near].sum() > 0.9, model.weights[near].sum()
+    best = int(np.argmax(model.weights))
+    assert math.sqrt(model.sse[best] / model.dof) == pytest.approx(s, rel=0.05)
+
+
+@pytest.mark.parametrize("model", ["damped_trend", "structural"])
+def test_one_step_rise_probability_of_the_damped_trend_equals_the_closed_form(model):
+    """One grid step ahead the damped trend's predictive is a mixture over the grid of
+    (alpha, beta, phi), weights SSE^(-n/2) (the flat-prior posterior with s^2 integrated out),
+    of Student's t with n - 3 degrees of freedom, centre l + phi b and scale^2 SSE / (n - 3)
+    (Gelman et al., Bayesian data analysis, 3rd ed., section 14.2).  Reference: the plain
+    recursion above and scipy.stats.t; tolerance four Monte Carlo errors.  Two anemometers with
+    independent series and correlation 0: P(either rises) = 1 - (1 - P1)(1 - P2).  The
+    wyoming scheme's reach does not depend on the direction, so the structural model (a
+    damped trend of ln u0, the reach at each path's direction) gives the same probability as
+    the damped trend of the margin ln u0 - ln 13.4."""
+    settings = ForecastSettings(period=600.0, step=600.0, horizons=(600.0,), max_horizon=600.0,
+                                history=600.0 * 42, min_points=30, n_paths=40000, seed=3,
+                                calibration=(), correlation=0.0, model=model)
+    f = _wyoming_forecaster(settings)
+    rng = np.random.default_rng(12)
+    ys = {}
+    for a in ("pier4_mast", "abutment_west"):
+        y = np.cumsum(0.01 + 0.05 * rng.standard_normal(200))
+        ys[a] = y + math.log(13.4) - 0.05 - y[-1]
+        for k in range(200):
+            f.add_statistics(a, snapshot(k * 600.0, math.exp(ys[a][k])))
+    for c in f.site.class_names:
+        f.set_level(c, 0)
+    forecast = f.forecast(199 * 600.0)
+    probabilities = []
+    for a in ("pier4_mast", "abutment_west"):
+        grid = np.array([f._series[a].bins[k][0] for k in range(199 - 42, 200)])
+        margin = grid - math.log(13.4)             # wyoming ADVISORY > 13.4 m/s
+        reference = np.array(_damped_reference(margin))
+        n = margin.size - 1
+        logw = -0.5 * n * np.log(reference[:, 5])
+        w = np.exp(logw - logw.max())
+        w /= w.sum()
+        centre = reference[:, 3] + reference[:, 2] * reference[:, 4]
+        scale = np.sqrt(reference[:, 5] / (n - 3))
+        probabilities.append(float(w @ (1 - stats.t.cdf(-centre / scale, n - 3))))
+    exact = 1 - (1 - probabilities[0]) * (1 - probabilities[1])
+    p = forecast.classes[0].rise_probability[0]
+    tolerance = 4 * math.sqrt(exact * (1 - exact) / settings.n_paths) + 1e-9
+    assert 0.05 < exact < 0.95 and abs(p - exact) < tolerance, (p, exact, probabilities)
+
+
+def test_innovation_correlation_is_the_mean_pairwise_correlation_clipped():
+    """Reference: numpy.corrcoef on the common points."""
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal(300)
+    y = 0.6 * x + 0.8 * rng.standard_normal(300)
+    z = rng.standard_normal(300)
+    y[:40] = np.nan
+    ok = np.isfinite(y)
+    want = np.mean([np.corrcoef(x[ok], y[ok])[0, 1], np.corrcoef(x, z)[0, 1],
+                    np.corrcoef(y[ok], z[ok])[0, 1]])
+    assert innovation_correlation([x, y, z], 30) == pytest.approx(max(want, 0.0))
+    assert innovation_correlation([x, -x], 30) == 0.0          # clipped at 0
+    assert innovation_correlation([x, x], 30) == pytest.approx(1.0)
+    assert innovation_correlation([x[:20], x[:20]], 30) == 0.0  # too few common points
+    with pytest.raises(ValueError, match="correlation"):
+        ForecastSettings(correlation=1.5)
+    with pytest.raises(ValueError, match="model"):
+        ForecastSettings(model="holt")
 
 
 def test_lifting_needs_the_hold_time_below_the_level():
@@ -175,23 +290,31 @@ def test_wilson_interval_equals_scipy(k, n):
     assert wilson(k, n) == pytest.approx((ci.low, ci.high), abs=1e-6)
 
 
-def test_pit_of_a_correctly_specified_model_is_flat():
-    """The PIT diagnostic on a series that is what the model assumes (ARIMA(2,1,0) of ln u0,
-    the wyoming scheme's fixed reach): the fraction of PIT values in each fifth of [0, 1] is
-    0.2 (reference: the PIT of a correct predictive distribution is uniform, Dawid 1984),
-    here within +-0.1 (about 300 forecasts at each horizon, neighbours correlated where their
-    horizons overlap)."""
+@pytest.mark.parametrize("model", ["arima", "damped_trend", "structural"])
+def test_pit_of_a_correctly_specified_model_is_flat(model):
+    """The PIT diagnostic on a series that is what the model assumes (ln u0 an ARIMA(2,1,0)
+    or an ETS(A,Ad,N) with parameters on the grid -- for the structural model too, whose
+    direction here is constant --, the wyoming scheme's fixed reach): the
+    fraction of PIT values in each fifth of [0, 1] is 0.2 (reference: the PIT of a correct
+    predictive distribution is uniform, Dawid 1984), here within +-0.1 (about 300 forecasts
+    at each horizon, neighbours correlated where their horizons overlap)."""
     import types
 
     from cw_ros.batch.forecast import pit
-    settings = ForecastSettings(period=1200.0, n_paths=200, min_points=30, seed=5)
+    settings = ForecastSettings(period=1200.0, n_paths=200, min_points=30, seed=5, model=model)
     site = dataclasses.replace(load_site(SITE), policy="wyoming")
     rng = np.random.default_rng(21)
     y, dy, statistics = math.log(12.0), [0.0, 0.0], []
+    level, slope = y, 0.0
     for k in range(6000):
-        d = 0.5 * dy[-1] + 0.2 * dy[-2] + 0.004 * rng.standard_normal()
-        dy.append(d)
-        y += d
+        if model == "arima":
+            d = 0.5 * dy[-1] + 0.2 * dy[-2] + 0.004 * rng.standard_normal()
+            dy.append(d)
+            y += d
+        else:            # alpha 0.5, beta 0.05, phi 0.9, s 0.004
+            e = 0.004 * rng.standard_normal()
+            y = level + 0.9 * slope + e
+            level, slope = level + 0.9 * slope + 0.5 * e, 0.9 * slope + 0.05 * e
         statistics.append(("pier4_mast", snapshot(k * 60.0, math.exp(y))))
     result = types.SimpleNamespace(policies=("wyoming",), states={"wyoming": {
         c: [(0.0, 0, False)] for c in site.class_names}})

@@ -60,8 +60,10 @@ class WarningForecastNode(Node):
                               high=3600.0),
             "step": declare(self, "step", d.step, "Grid step of the 10-min mean, s.",
                             low=1.0, high=3600.0),
-            "order": declare(self, "order", d.order, "AR order of the differences.", low=1,
-                             high=20),
+            "model": declare(self, "model", d.model, "Time-series model: structural, "
+                             "damped_trend or arima."),
+            "order": declare(self, "order", d.order, "AR order of the differences (model "
+                             "arima).", low=1, high=20),
             "history": declare(self, "history", d.history, "Sliding fit window, s.",
                                low=60.0, high=7 * 86400.0),
             "min_points": declare(self, "min_points", d.min_points,

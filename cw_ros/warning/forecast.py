@@ -92,6 +92,14 @@ CALIBRATION_EPS = 1e-3
 #: Bounds of a simulated margin ln(u0 / u_reach): a sampled coefficient pair near a unit root
 #: must not run away; a factor of 100 either way is far beyond any level change.
 MARGIN_MIN, MARGIN_MAX = -math.log(100.0), math.log(100.0)
+#: The time-series models of the margin (ForecastSettings.model).
+MODELS = ("structural", "damped_trend", "arima")
+#: Spacing of the directions at which the structural model evaluates the policy's reach
+#: (linear interpolation of ln u_reach between them): 5 degrees, a third of the shipped
+#: surfaces' 15-degree wind-angle step (between which they interpolate themselves).
+DIRECTION_STEP = math.radians(5.0)
+#: ln of the reach of a level that cannot be reached (inf), for interpolation: 1000 m/s.
+LOG_REACH_UNREACHABLE = math.log(1000.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,15 +108,22 @@ class ForecastSettings:
 
     ``period``: a forecast every 60 s (signs and operators need minutes, not seconds).
     ``step``: 60 s grid of the 10-min mean (ten grid points per averaging window: the mean's
-    own correlation is resolved).  ``order``: AR order 2 of the differences (momentum and its
-    damping; estimate).  ``history``: 3 h sliding fit window (three times the longest
-    horizon).  ``min_points``: 30 rows (15 per coefficient) before any forecast.
+    own correlation is resolved).  ``model``: ``damped_trend`` (:class:`DampedTrend`, the
+    shipped model) or ``arima`` (:class:`ARModel`, ARIMA(``order``, 1, 0), the first model,
+    kept for comparison).  ``order``: AR order 2 of the differences of the ``arima`` model
+    (momentum and its damping; estimate).  ``history``: 3 h sliding fit window (three times
+    the longest horizon).  ``min_points``: 30 rows (15 per coefficient of the ``arima``
+    model; 10 per smoothing parameter of the damped trend) before any forecast.
     ``n_paths``: 500 paths (Monte Carlo standard error of a probability <= 0.022).
-    ``max_horizon``: 3 h of simulated future for the lifting time.
+    ``max_horizon``: 3 h of simulated future for the lifting time.  ``correlation``: the
+    correlation of the anemometers' innovations; NaN (default): estimated from the fits'
+    one-step errors at every forecast (:func:`innovation_correlation`); 1 is the first
+    model's shared innovations.
     """
 
     period: float = 60.0
     step: float = 60.0
+    model: str = "structural"
     order: int = 2
     history: float = 10800.0
     min_points: int = 30
@@ -117,6 +132,7 @@ class ForecastSettings:
     horizons: tuple = HORIZONS
     seed: int = 0
     calibration: tuple = CALIBRATION
+    correlation: float = math.nan
 
     def __post_init__(self):
         for name in ("period", "step", "history", "max_horizon"):
@@ -126,6 +142,11 @@ class ForecastSettings:
         if abs(self.period / self.step - round(self.period / self.step)) > 1e-9:
             raise ValueError(f"period: {self.period!r} s is not a multiple of step "
                              f"{self.step!r} s")
+        if not (math.isnan(self.correlation) or 0.0 <= self.correlation <= 1.0):
+            raise ValueError(f"correlation: NaN (estimated) or in [0, 1], got "
+                             f"{self.correlation!r}")
+        if self.model not in MODELS:
+            raise ValueError(f"model: one of {', '.join(MODELS)}, got {self.model!r}")
         if self.order < 1 or self.min_points < self.order + 2 or self.n_paths < 10:
             raise ValueError(f"order {self.order!r}, min_points {self.min_points!r}, "
                              f"n_paths {self.n_paths!r}: need order >= 1, "
@@ -230,8 +251,12 @@ class ARModel:
         slope = None
         if differences == 2:
             slope = float(y[-1] - y[-2]) if math.isfinite(y[-1] - y[-2]) else 0.0
-        return cls(a, sigma ** 2 * inverse, sigma, (float(y[-1]), recent), int(ok.sum()), dof,
-                   drift, slope)
+        model = cls(a, sigma ** 2 * inverse, sigma, (float(y[-1]), recent), int(ok.sum()), dof,
+                    drift, slope)
+        # the one-step errors on the grid of y (NaN: no row): the innovations' correlation
+        model.residuals = np.full(y.size, np.nan)
+        model.residuals[np.flatnonzero(ok) + order + differences] = resid
+        return model
 
     def simulate(self, steps, normals, coefficient_normals, low=-math.inf, high=math.inf,
                  sigma_uniforms=None):
@@ -274,6 +299,130 @@ class ARModel:
                 dy = slope
             # a path with a near-unit root of the differences would run away: bounded
             y = np.clip(y + dy, low, high)
+            out[:, t] = y
+        return out
+
+
+#: The grid of the damped trend's smoothing parameters over which the likelihood is evaluated
+#: (:class:`DampedTrend`): ``alpha`` 0.05-1 in steps of 0.05, ``beta = alpha * f`` with ``f``
+#: from 0.01 to 0.9 (so ``0 < beta < alpha``), ``phi`` 0.80-0.98 -- the admissible region of
+#: Hyndman, Koehler, Ord & Snyder (2008), *Forecasting with exponential smoothing: the state
+#: space approach*, sections 2.5 and 10.1 (``0.8 <= phi <= 0.98``, as R's ``forecast::ets``
+#: bounds it); 600 points, chosen before any backtest (not tuned to one).
+DAMPED_ALPHAS = tuple(round(0.05 * i, 2) for i in range(1, 21))
+DAMPED_BETA_FRACTIONS = (0.01, 0.03, 0.1, 0.3, 0.6, 0.9)
+DAMPED_PHIS = (0.80, 0.85, 0.90, 0.95, 0.98)
+#: Observations of the heuristic start: a straight line through the first ten (Hyndman et al.
+#: 2008, section 2.6.1).
+DAMPED_START = 10
+
+
+def _damped_grid():
+    alpha, fraction, phi = np.meshgrid(np.array(DAMPED_ALPHAS), np.array(DAMPED_BETA_FRACTIONS),
+                                       np.array(DAMPED_PHIS), indexing="ij")
+    return alpha.ravel(), (alpha * fraction).ravel(), phi.ravel()
+
+
+class DampedTrend:
+    """Damped local linear trend (additive Holt-Gardner-McKenzie) of a grid series, ETS(A,Ad,N).
+
+    Innovations state-space form (Gardner & McKenzie 1985, Management Science 31:1237-1246;
+    Hyndman et al. 2008, table 2.3), on the grid of ``step`` seconds::
+
+        y_t = l_{t-1} + phi b_{t-1} + e_t,        e_t ~ N(0, s^2) independent
+        l_t = l_{t-1} + phi b_{t-1} + alpha e_t
+        b_t = phi b_{t-1} + beta e_t
+
+    ``l`` is the local level of the series (here the margin ``ln u0 - ln u_reach``), ``b`` its
+    local slope: the storm's rise or fall goes on, and is damped by ``phi`` per step (the
+    forecast change tends to ``phi b / (1 - phi)``, a finite total, so a rise does not go on
+    for ever as a fixed drift would).  A missing grid value (NaN) propagates the state without
+    an error.  The start (``l_0``, ``b_0``) is the least-squares line through the first
+    ``DAMPED_START`` values (Hyndman et al. 2008, section 2.6.1), not fitted.
+
+    Fit: the Gaussian likelihood, with ``s^2`` integrated out under ``p(s^2) ~ 1 / s^2``, is
+    ``SSE(theta)^(-n/2)`` (``n`` one-step errors); it is evaluated on the grid of
+    ``DAMPED_ALPHAS x DAMPED_BETA_FRACTIONS x DAMPED_PHIS`` (600 points, vectorised), and the
+    normalised values are the posterior of ``theta = (alpha, beta, phi)`` under a flat prior
+    on that grid.  Each Monte Carlo path draws its ``theta`` from that posterior, then
+    ``s^2 = SSE(theta) / chi2_dof`` (``dof = n - 3``; the one-step predictive given ``theta``
+    is Student's t, Gelman et al., *Bayesian data analysis*, 3rd ed., section 14.2), then its
+    innovations: the spread holds the weather's randomness, the uncertainty of the smoothing
+    parameters and that of the scale.
+
+    Assumptions: one-step errors independent and normal with a constant scale over the fit
+    window.  The 10-min mean on a 60-s grid is a moving average, so its one-step errors are
+    correlated at lags up to ten steps (the turbulence of a sample leaves the mean ten minutes
+    after it entered): the model does not follow that structure and carries it as part of the
+    local level's random walk (measured: PIT of the margin, docs/engineer.md, Forecast).
+    """
+
+    name = "damped trend ETS(A,Ad,N)"
+
+    def __init__(self, alpha, beta, phi, level, slope, sse, errors, residuals):
+        self.alpha, self.beta, self.phi = alpha, beta, phi
+        self.level, self.slope, self.sse = level, slope, sse
+        self.errors = errors
+        self.dof = max(errors - 3, 1)
+        logp = -0.5 * errors * np.log(np.maximum(sse, 1e-300))
+        w = np.exp(logp - logp.max())
+        self.weights = w / w.sum()
+        self.residuals = residuals        # one-step errors at the most probable theta (NaN: gap)
+
+    @classmethod
+    def fit(cls, y, min_points):
+        """Fit to the grid values ``y`` (NaN: gap); None when fewer than ``min_points`` errors."""
+        y = np.asarray(y, dtype=float)
+        finite = np.flatnonzero(np.isfinite(y))
+        if finite.size < max(min_points, DAMPED_START) + 1 or not math.isfinite(y[-1]):
+            return None
+        alpha, beta, phi = _damped_grid()
+        first = finite[:DAMPED_START]
+        slope0, level0 = np.polyfit(first - first[0], y[first], 1)
+        level = np.full(alpha.size, level0)
+        slope = np.full(alpha.size, slope0)
+        sse = np.zeros(alpha.size)
+        errors = np.full((y.size, alpha.size), np.nan)
+        count = 0
+        for t in range(first[0] + 1, y.size):    # over time; vectorised over theta
+            forecast = level + phi * slope
+            if math.isfinite(y[t]):
+                e = y[t] - forecast
+                sse += e * e
+                errors[t] = e
+                count += 1
+                level = forecast + alpha * e
+                slope = phi * slope + beta * e
+            else:
+                level = forecast
+                slope = phi * slope
+        if count < min_points:
+            return None
+        model = cls(alpha, beta, phi, level, slope, sse, count, None)
+        model.residuals = errors[:, int(np.argmax(model.weights))]
+        return model
+
+    def simulate(self, steps, normals, uniforms, low=-math.inf, high=math.inf):
+        """Paths of the series for ``steps`` grid steps: array (paths, steps).
+
+        ``normals`` (paths, steps): the standard normal innovations; ``uniforms`` (paths, 2)
+        in (0, 1): the draw of ``theta`` from its posterior (inverse CDF over the grid) and
+        of the scale (the chi-square quantile).
+        """
+        paths = normals.shape[0]
+        index = np.minimum(np.searchsorted(np.cumsum(self.weights), uniforms[:, 0]),
+                           self.weights.size - 1)
+        alpha, beta, phi = self.alpha[index], self.beta[index], self.phi[index]
+        sigma = np.sqrt(self.sse[index] / stats.chi2.ppf(uniforms[:, 1], self.dof))
+        level, slope = self.level[index].copy(), self.slope[index].copy()
+        out = np.empty((paths, steps))
+        for t in range(steps):               # the recursion is over time; vectorised over paths
+            e = sigma * normals[:, t]
+            forecast = level + phi * slope
+            # bounded: a path far beyond any level change carries no further information
+            y = np.clip(forecast + e, low, high)
+            level = np.clip(forecast + alpha * e, low, high)
+            slope = phi * slope + beta * e
             out[:, t] = y
         return out
 
@@ -326,28 +475,38 @@ class WarningForecaster:
                 del series.bins[old]
 
     def _grid_entry(self, anemometer_id, snapshot):
-        """``(ln u0, {class: ln of the lowest reach of levels >= 1, 2, 3})`` of a snapshot.
+        """``(ln u0, {class: ln of the lowest reach of levels >= 1, 2, 3}, direction)``.
 
         The reach winds are the policy's at this snapshot (its direction, turbulence and gust
         factor), so the margin series carries their changes too; ``inf``: not reachable.
         """
         u = float(snapshot.mean_speed)
         if int(snapshot.quality) == QUALITY_STALE or not (math.isfinite(u) and u > 0):
-            return (math.nan, {})
+            return (math.nan, {}, math.nan)
         a = next(x for x in self.site.anemometers if x.id == anemometer_id)
         reaches = {}
         for c in self.site.classes:
-            inputs = Inputs(c.name, c.reference_speed, a, snapshot, self._angles(snapshot),
-                            self.road_condition, self.surfaces.get(c.name))
-            assessment = self.policy.assess(inputs)
-            if assessment.fail_safe:
-                continue
-            r = [assessment.reach[level] for level in (1, 2, 3)]
-            r = [x if math.isfinite(x) and x > 0 else math.inf for x in r]
-            lowest = [min(r[j:]) for j in range(3)]
-            reaches[c.name] = tuple(math.log(x) if math.isfinite(x) else math.inf
-                                    for x in lowest)
-        return (math.log(u), reaches)
+            r = self._log_reach(a, snapshot, c, 1)
+            if r is not None:
+                reaches[c.name] = r
+        return (math.log(u), reaches, float(snapshot.mean_direction))
+
+    def _log_reach(self, a, snapshot, c, target):
+        """The ln of the lowest reach of the levels >= 1, >= 2, >= 3 (CLOSED) of a class.
+
+        The levels below ``target`` are not computed (``inf``; the policy's reach is lazy);
+        ``inf``: not reachable; None: the class is fail-safe.
+        """
+        inputs = Inputs(c.name, c.reference_speed, a, snapshot, self._angles(snapshot),
+                        self.road_condition, self.surfaces.get(c.name))
+        assessment = self.policy.assess(inputs)
+        if assessment.fail_safe:
+            return None
+        r = [assessment.reach[level] for level in range(target, 4)]
+        r = [x if math.isfinite(x) and x > 0 else math.inf for x in r]
+        lowest = [min(r[j:]) for j in range(len(r))]
+        return (math.inf,) * (target - 1) + tuple(math.log(x) if math.isfinite(x)
+                                                  else math.inf for x in lowest)
 
     def set_level(self, vehicle_class, level):
         """The published level of a class (from ``cw_msgs/WindWarning``)."""
@@ -387,71 +546,222 @@ class WarningForecaster:
         """The :class:`Forecast` at ``now`` (a multiple of ``period``)."""
         st = self.settings
         k_now = math.floor(now / st.step)
-        steps = int(round(st.max_horizon / st.step))
         k_forecast = int(round(now / st.period))
-        normals, coefficient_normals = self._draws(now)
+        draws = self._draws(now)
         valid = self._valid(now)
-        counts = {"fits": 0, "short": 0}
-        classes = tuple(self._class_forecast(c, valid, now, k_now, steps, normals,
-                                             coefficient_normals, counts)
+        counts = {"fits": 0, "short": 0, "rho": []}
+        cache = {}
+        classes = tuple(self._class_forecast(c, valid, now, k_now, draws, counts, cache)
                         for c in self.site.classes)
-        model = (f"ARIMA({st.order},1,0) of the margin ln u0 - ln u_reach on {st.step:g} s, "
+        self._last = (now, draws, cache)        # margin_paths at the same time reuses them
+        if st.model == "arima":
+            name = f"ARIMA({st.order},1,0) of the margin ln u0 - ln u_reach"
+        elif st.model == "damped_trend":
+            name = "damped trend ETS(A,Ad,N) of the margin ln u0 - ln u_reach"
+        else:
+            name = ("damped trends ETS(A,Ad,N) of ln u0 and of the direction, the policy's "
+                    "reach at each path's direction")
+        rho = (f"innovation correlation between anemometers {min(counts['rho']):.2f}-"
+               f"{max(counts['rho']):.2f}" if counts["rho"] else "one anemometer per class")
+        model = (f"{name} on {st.step:g} s, "
                  f"{st.history:g} s history, {st.n_paths} paths, seed {st.seed}/{k_forecast}; "
-                 f"{counts['fits']} fits, {counts['short']} histories too short"
+                 f"{counts['fits']} fits, {counts['short']} histories too short; {rho}"
                  + ("; rise probabilities recalibrated (logistic, per horizon)"
                     if st.calibration else ""))
         return Forecast(float(now), self.policy.name, tuple(st.horizons), model, classes)
 
     def _draws(self, now):
-        """The seeded random draws of the forecast at ``now``."""
+        """The seeded random draws of the forecast at ``now`` (:class:`_Draws`)."""
         st = self.settings
         steps = int(round(st.max_horizon / st.step))
         k_forecast = int(round(now / st.period))
         rng = np.random.default_rng([st.seed, max(k_forecast, 0)])
-        normals = rng.standard_normal((st.n_paths, steps))
+        common = rng.standard_normal((st.n_paths, steps))
         coefficient_normals = rng.standard_normal((st.n_paths, st.order + 1))
         # (0, 1): the chi-square quantile of exactly 0 would be 0
-        sigma_uniforms = rng.uniform(1e-12, 1.0, st.n_paths)
-        return normals, (coefficient_normals, sigma_uniforms)
+        uniforms = rng.uniform(1e-12, 1.0, (st.n_paths, 2))
+        own = rng.standard_normal((len(self.site.anemometers), st.n_paths, steps))
+        if st.model != "structural":
+            return _Draws(common, own, coefficient_normals, uniforms, None, None, None)
+        # the direction's innovations and parameter draws (structural model only)
+        return _Draws(common, own, coefficient_normals, uniforms,
+                      rng.standard_normal((st.n_paths, steps)),
+                      rng.standard_normal((len(self.site.anemometers), st.n_paths, steps)),
+                      rng.uniform(1e-12, 1.0, (st.n_paths, 2)))
 
     def margin_paths(self, anemometer_id, vehicle_class, target, now):
         """The forecast's paths of ``ln u0 - ln reach(>= target)`` at one anemometer.
 
         Array (paths, steps) on the grid after ``now``, drawn exactly as :meth:`forecast`
-        draws them at ``now`` (same seed, same fit); None without a model.  For diagnostics:
-        the PIT of the predicted margin (:func:`cw_ros.batch.forecast.pit`).
+        draws them at ``now`` (same seed, same fits, same innovation correlation between the
+        valid anemometers); None without a model.  For diagnostics: the PIT of the predicted
+        margin (:func:`cw_ros.batch.forecast.pit`).
         """
         st = self.settings
+        c = next(x for x in self.site.classes if x.name == vehicle_class)
+        k_now = math.floor(now / st.step)
+        last = getattr(self, "_last", None)
+        # the draws and the shared paths of the forecast just made at now (the same numbers
+        # drawn again otherwise: both are functions of the inputs and the seed)
+        draws, cache = (last[1], last[2]) if last and last[0] == now else (self._draws(now),
+                                                                             {})
+        _, paths = self._paths(self._valid(now), c, target, k_now, draws,
+                               {"fits": 0, "short": 0, "rho": []}, cache)
+        return paths.get(anemometer_id)
+
+    def _paths(self, valid, c, target, k_now, draws, counts, cache, steps=None):
+        """``(fits, paths)`` of the margins to ``target`` at the valid anemometers.
+
+        ``fits``: ``{anemometer id: model or None}``, ``paths``: ``{id: array (paths,
+        steps)}`` for those with a model (the structural model: the first ``steps`` only,
+        default all).  ``cache`` holds what one forecast time shares
+        between classes and targets (the structural model's speed and direction paths and the
+        reach at each direction).
+        """
+        if self.settings.model != "structural":
+            fits = self._fits([a for a, _ in valid], c, target, k_now, counts)
+            return fits, self._simulate(fits, draws, counts)
+        if "paths" not in cache:
+            cache["fits"], cache["paths"] = self._structural(valid, k_now, draws, counts)
+        fits, paths = cache["fits"], {}
+        snapshots = dict((a.id, s) for a, s in valid)
+        anemometers = {a.id: a for a, _ in valid}
+        for key, (log_u, direction) in cache["paths"].items():
+            log_u = log_u[:, :steps]
+            if direction is None:
+                r = self._log_reach(anemometers[key], snapshots[key], c, target)
+                value = math.inf if r is None else r[target - 1]
+                log_reach = value if math.isfinite(value) else LOG_REACH_UNREACHABLE
+            else:
+                log_reach = self._reach_at(key, snapshots[key], c.name, target,
+                                           direction[:, :steps], cache)
+            paths[key] = np.clip(log_u - log_reach, MARGIN_MIN, MARGIN_MAX)
+        return fits, paths
+
+    def _structural(self, valid, k_now, draws, counts):
+        """Fits and paths of ``ln u0`` and of the unwrapped direction at each anemometer."""
+        st = self.settings
+        n = int(st.history / st.step)
+        fits, speed, direction = {}, {}, {}
+        for a, _ in valid:
+            bins = self._series[a.id].bins
+            entries = [bins.get(k) for k in range(k_now - n, k_now + 1)]
+            u = np.array([math.nan if e is None else e[0] for e in entries])
+            d = np.array([math.nan if e is None else e[2] for e in entries])
+            ok = np.isfinite(d)
+            d[ok] = np.unwrap(d[ok])
+            mu = DampedTrend.fit(u, st.min_points) if math.isfinite(u[-1]) else None
+            if mu is None:
+                counts["short"] += 1
+                fits[a.id] = None
+                continue
+            counts["fits"] += 1
+            fits[a.id] = speed[a.id] = mu
+            # no direction now (or too few): the policy's reach as it is now (its worst
+            # angle when the direction is unknown), held
+            md = DampedTrend.fit(d, st.min_points) if math.isfinite(d[-1]) else None
+            if md is not None:
+                direction[a.id] = md
+        u_paths = self._simulate_models(speed, draws.common, draws.own, draws.uniforms, counts)
+        d_paths = self._simulate_models(direction, draws.direction_common, draws.direction_own,
+                                        draws.direction_uniforms, {"rho": []}, bounds=False)
+        return fits, {key: (u_paths[key], d_paths.get(key)) for key in u_paths}
+
+    def _reach_at(self, anemometer_id, snapshot, vehicle_class, target, direction, cache):
+        """The ln of the policy's reach of ``target`` at the directions ``direction``.
+
+        ``direction``: rad, any shape; the other statistics as in ``snapshot`` (turbulence,
+        gust factor, gust rate held at their present values).  Linear interpolation between
+        the reach evaluated every ``DIRECTION_STEP`` (once per forecast time and anemometer,
+        for every class).
+        """
+        nodes = int(round(2 * math.pi / DIRECTION_STEP))
+        x = np.mod(direction, 2 * math.pi) / DIRECTION_STEP
+        j = np.minimum(np.floor(x).astype(np.int64), nodes - 1)
+        frac = x - j
+        table = cache.setdefault(("reach", anemometer_id, vehicle_class, target), {})
+        needed = np.unique(np.concatenate([np.unique(j), np.unique(j) + 1]) % nodes)
         a = next(x for x in self.site.anemometers if x.id == anemometer_id)
         c = next(x for x in self.site.classes if x.name == vehicle_class)
-        normals, coefficient_normals = self._draws(now)
-        return self._margin_paths(a, c, target, math.floor(now / st.step), normals.shape[1],
-                                  normals, coefficient_normals, {"fits": 0, "short": 0})
+        values = np.full(nodes + 1, LOG_REACH_UNREACHABLE)
+        for node in needed.tolist():
+            if node not in table:
+                turned = dataclasses.replace(snapshot,
+                                             mean_direction=float(node * DIRECTION_STEP))
+                r = self._log_reach(a, turned, c, target)
+                table[node] = math.inf if r is None else r[target - 1]
+            value = table[node]
+            values[node] = value if math.isfinite(value) else LOG_REACH_UNREACHABLE
+        values[nodes] = values[0]
+        return (1.0 - frac) * values[j] + frac * values[j + 1]
 
     def grid_margin(self, anemometer_id, vehicle_class, target, k):
         """``ln u0 - ln reach(>= target)`` of grid bin ``k`` as the model sees it (NaN: none)."""
         return _margin(self._series[anemometer_id].bins.get(k), vehicle_class, target)
 
-    def _margin_paths(self, a, c, target, k_now, steps, normals, coefficient_normals, counts):
-        """Paths of ``ln u0 - ln reach(>= target)`` at anemometer ``a`` (None: no model)."""
+    def _fit(self, a, c, target, k_now, counts):
+        """The fitted model of ``ln u0 - ln reach(>= target)`` at anemometer ``a``.
+
+        None: the level cannot be reached at this anemometer now, or too short a history.
+        """
         st = self.settings
-        n = int(self.settings.history / st.step)
+        n = int(st.history / st.step)
         bins = self._series[a.id].bins
         y = np.array([_margin(bins.get(k), c.name, target) for k in range(k_now - n,
                                                                            k_now + 1)])
         if not math.isfinite(y[-1]):
             return None          # the level cannot be reached at this anemometer now
-        model = ARModel.fit(y, st.order, st.min_points)
+        if st.model == "arima":
+            model = ARModel.fit(y, st.order, st.min_points)
+        else:
+            model = DampedTrend.fit(y, st.min_points)
         if model is None:
             counts["short"] += 1
             return None
         counts["fits"] += 1
-        return model.simulate(steps, normals, coefficient_normals[0], MARGIN_MIN, MARGIN_MAX,
-                              coefficient_normals[1])
+        return model
 
-    def _class_forecast(self, c, valid, now, k_now, steps, normals, coefficient_normals,
-                        counts):
+    def _fits(self, anemometers, c, target, k_now, counts):
+        """``{anemometer id: model or None}`` of the margins to ``target`` (site order)."""
+        return {a.id: self._fit(a, c, target, k_now, counts) for a in anemometers}
+
+    def _simulate(self, fits, draws, counts):
+        """``{anemometer id: paths}`` of the fitted models, with correlated innovations.
+
+        The innovations of the anemometers are equicorrelated normals,
+        ``sqrt(rho) common + sqrt(1 - rho) own`` (a one-factor model): ``rho`` is the mean of
+        the pairwise correlations of the fits' one-step errors over their common grid points
+        (:func:`innovation_correlation`), clipped to [0, 1].  The same anemometer's innovations
+        are the same for every class and target (one wind, several margins).
+        """
+        models = {k: m for k, m in fits.items() if m is not None}
+        return self._simulate_models(models, draws.common, draws.own, draws.uniforms, counts,
+                                     draws.coefficients)
+
+    def _simulate_models(self, models, common, own, uniforms, counts, coefficients=None,
+                         bounds=True):
+        """Paths of ``{anemometer id: model}`` with equicorrelated innovations (above)."""
         st = self.settings
+        rho = (innovation_correlation([m.residuals for m in models.values()], st.min_points)
+               if math.isnan(st.correlation) else st.correlation)
+        if len(models) > 1:
+            counts["rho"].append(rho)
+        index = {a.id: i for i, a in enumerate(self.site.anemometers)}
+        low, high = (MARGIN_MIN, MARGIN_MAX) if bounds else (-math.inf, math.inf)
+        out = {}
+        for key, model in models.items():
+            normals = math.sqrt(rho) * common + math.sqrt(1.0 - rho) * own[index[key]]
+            steps = normals.shape[1]
+            if isinstance(model, ARModel):
+                out[key] = model.simulate(steps, normals, coefficients, low, high,
+                                          uniforms[:, 1])
+            else:
+                out[key] = model.simulate(steps, normals, uniforms, low, high)
+        return out
+
+    def _class_forecast(self, c, valid, now, k_now, draws, counts, cache):
+        st = self.settings
+        steps = draws.common.shape[1]
         level = self._levels[c.name]
         nan3 = (math.nan,) * len(st.horizons)
         raw_now = None
@@ -470,19 +780,21 @@ class WarningForecaster:
         self._level_at_below[c.name] = level
         if raw_now is None:
             return ClassForecast(c.name, level, nan3, math.nan, math.nan, math.nan, math.nan)
+        anemometers = [a for a, _ in valid]
         # rise: some anemometer's margin to the lowest reach above the level crosses zero
         if level >= CLOSED:
             rise = (0.0,) * len(st.horizons)
         else:
+            horizon = int(round(max(st.horizons) / st.step))
+            fits, paths = self._paths(valid, c, level + 1, k_now, draws, counts, cache,
+                                      horizon)
             above, modelled = None, 0
-            for a, _ in valid:
-                z = self._margin_paths(a, c, level + 1, k_now, steps, normals,
-                                       coefficient_normals, counts)
-                if z is None:
+            for a in anemometers:
+                if fits[a.id] is None:
                     modelled += self._reachable(a, c, level + 1, k_now) is False
                     continue
                 modelled += 1
-                hit = z >= 0.0
+                hit = paths[a.id] >= 0.0
                 above = hit if above is None else above | hit
             if above is None:
                 rise = nan3 if modelled == 0 else (0.0,) * len(st.horizons)
@@ -493,15 +805,13 @@ class WarningForecaster:
         if level == NONE:
             return ClassForecast(c.name, level, rise, math.nan, math.nan, math.nan, math.nan)
         # lifting: every anemometer's margin to the reach of the level itself below zero
-        below = None
-        for a, _ in valid:
-            z = self._margin_paths(a, c, level, k_now, steps, normals, coefficient_normals,
-                                   counts)
-            if z is None:
-                if self._reachable(a, c, level, k_now) is False:
-                    continue     # this anemometer cannot hold the level up
+        fits, paths = self._paths(valid, c, level, k_now, draws, counts, cache)
+        for a in anemometers:
+            if fits[a.id] is None and self._reachable(a, c, level, k_now) is not False:
                 return ClassForecast(c.name, level, rise, math.nan, math.nan, math.nan,
                                      math.nan)
+        below = None
+        for z in paths.values():       # an anemometer that cannot hold the level up: no path
             b = z < 0.0
             below = b if below is None else below & b
         if below is None:
@@ -529,11 +839,46 @@ class WarningForecaster:
         return False if entry[1][c.name][target - 1] == math.inf else None
 
 
+@dataclasses.dataclass(frozen=True)
+class _Draws:
+    """The seeded random numbers of one forecast time."""
+
+    common: np.ndarray           # (paths, steps): the innovations' shared factor
+    own: np.ndarray              # (anemometers, paths, steps): each anemometer's own part
+    coefficients: np.ndarray     # (paths, order + 1): the ARIMA coefficients' draws
+    uniforms: np.ndarray         # (paths, 2): the damped trend's theta, the scale's quantile
+    direction_common: np.ndarray     # the same three for the direction (structural model)
+    direction_own: np.ndarray
+    direction_uniforms: np.ndarray
+
+
+def innovation_correlation(residuals, min_points):
+    """The mean pairwise correlation of one-step errors on their common grid points, in [0, 1].
+
+    ``residuals``: aligned arrays (NaN where a series has no error).  Pairs with fewer than
+    ``min_points`` common points are left out; none left: 0 (independent innovations, the
+    conservative case for both a rise -- any anemometer -- and a lift -- all of them).
+    """
+    values = []
+    for i in range(len(residuals)):
+        for j in range(i + 1, len(residuals)):
+            a, b = residuals[i], residuals[j]
+            n = min(a.size, b.size)
+            a, b = a[-n:], b[-n:]
+            ok = np.isfinite(a) & np.isfinite(b)
+            if ok.sum() >= min_points:
+                x, y = a[ok] - a[ok].mean(), b[ok] - b[ok].mean()
+                denominator = math.sqrt(float(x @ x) * float(y @ y))
+                if denominator > 0:
+                    values.append(float(x @ y) / denominator)
+    return min(max(float(np.mean(values)), 0.0), 1.0) if values else 0.0
+
+
 def _margin(entry, vehicle_class, target):
     """``ln u0 - ln min(reach of levels >= target)`` of one grid bin (NaN: unknown)."""
     if entry is None:
         return math.nan
-    log_u, reaches = entry
+    log_u, reaches = entry[0], entry[1]
     r = reaches.get(vehicle_class)
     if r is None or not math.isfinite(log_u):
         return math.nan
