@@ -444,7 +444,15 @@ def test_live_forecasts_equal_the_offline_ones(tmp_path, ros_workspace):
         try:
             while replay.poll() is None:
                 peer.spin_for(0.5)
-            peer.spin_for(3.0)
+            # the forecaster computes slower than the replay at rate 50 (the structural model
+            # evaluates the policy's reach at each direction its paths reach; 0.45 s of CPU
+            # per forecast here): it has every input buffered (INPUT_QOS), so wait until it
+            # has caught up -- no new forecast for 20 s -- instead of a fixed time
+            idle, seen = 0.0, -1
+            while idle < 20.0 and len(received) < len(offline):
+                peer.spin_for(1.0)
+                idle = 0.0 if len(received) != seen else idle + 1.0
+                seen = len(received)
         finally:
             _, replay_err = stop(replay)
             _, chain_err = stop(chain)

@@ -199,7 +199,7 @@ def pit(site, result, statistics, policy=None, settings=ForecastSettings(), surf
                 if level >= CLOSED:
                     continue
                 for a, _ in self._valid(now):
-                    z = self.margin_paths(a.id, c.name, level + 1, now)
+                    z = self.margin_paths(a.id, c.name, level + 1, now, max(steps))
                     if z is None:
                         continue
                     for h, n in zip(settings.horizons, steps):

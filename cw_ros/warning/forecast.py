@@ -6,36 +6,52 @@ within the next 10, 30 and 60 minutes, and the time until the level can be lifte
 level below the current one for ``hold_time`` without interruption, the engine's hysteresis)
 with its spread.
 
-Model (fitted online, per anemometer and class, to the anemometer's own history; nothing
-fitted offline):
+Model (fitted online, per anemometer, to the anemometer's own history; nothing fitted
+offline):
 
 - What decides a level is the anemometer's 10-min mean ``u0`` (eq. 2.5, as ``wind_stats``
   publishes it) against the policy's *reach* winds (``Assessment.reach``: the mean at which
   the class reaches each level, from the latest statistics -- the risk policy's surfaces at the
   current wind angle and turbulence, a gust scheme's threshold over the current gust factor).
-  Both move: the mean with the storm, the reach with the direction, the turbulence intensity
-  and the gust factor.  So the modelled quantity is the *margin*
-  ``z = ln u0 - ln u_reach`` to the lowest reach of the levels above the current one (for a
-  rise) or of the current level and above (for lifting), sampled on a grid of ``step``
-  seconds (the first valid statistics of each bin, with the policy's reach at that snapshot;
-  STALE statistics and means that are not positive fill no bin).
-- ``z`` follows an ARIMA(p, 1, 0) model, ``dz_t = sum_i a_i dz_{t-i} + e_t``,
-  ``e_t ~ N(0, s^2)``, fitted by least squares over the last ``history`` seconds (a sliding
-  window, so a storm's changing behaviour is followed).  The log scale makes the innovations
-  multiplicative (the spread of ``u0`` grows with ``u0``, as turbulence does, eq. 2.6);
-  differencing (no intercept) lets a rising or falling storm go on with the momentum the
-  recent history shows, damped by the fitted ``a_i``.
-- Uncertainty: each Monte Carlo path draws its own parameters from their posterior under the
-  flat prior ``p(a, s^2) ~ 1 / s^2`` -- the innovation variance ``s^2 = dof s_hat^2 /
-  chi2_dof`` (``dof``: the fit's residual degrees of freedom), then the coefficients from
-  ``N(a_hat, s^2 (X'X)^-1)`` -- and its innovations from ``N(0, s^2)``, so the spread holds
-  both the weather's randomness and the uncertainty of a fit to a short history (the
-  one-step predictive is Student's t with ``dof`` degrees of freedom, wider than the normal
-  for the 30-row fits at the start of a record).  ``n_paths`` paths, seeded per forecast
-  time (``seed``, ``k``): the same inputs give the same numbers, live and offline.
-- All series of a site share the innovations (fully correlated weather: one storm over one
-  crossing; estimate: the anemometers of a crossing are a few hundred metres apart, far less
-  than the storm's scale of tens of km, section 6.1.3), each with its own ``s`` and ``a_i``.
+  The quantity that matters is the *margin* ``z = ln u0 - ln u_reach`` to the lowest reach of
+  the levels above the current one (for a rise) or of the current level and above (for
+  lifting), on a grid of ``step`` seconds (the first valid statistics of each bin; STALE
+  statistics and means that are not positive fill no bin).
+- Both parts of the margin move, and in a passing storm the reach moves most: the wind veers
+  through tens of degrees in an hour (the Holland storm of section 6.1.3 turns the direction
+  by about 110 degrees as it passes), and the reach at the new wind angle differs by a factor
+  of up to four (measured on the training storms, docs/engineer.md, Forecast).  A model of the
+  margin as one series cannot follow that: the reach is a fixed, strongly nonlinear function
+  of the angle (the surfaces), not a random walk.  So the shipped ``structural`` model
+  (``ForecastSettings.model``) forecasts what the weather does and lets the policy say what
+  that means:
+
+  * ``ln u0`` and the (unwrapped) mean direction each follow a damped local linear trend,
+    ETS(A,Ad,N) (:class:`DampedTrend`: a local level and slope, the slope damped per step;
+    the smoothing parameters' posterior on a grid, the innovation scale's posterior, fitted
+    to the last ``history`` seconds at each forecast time).  The log scale makes the speed's
+    innovations multiplicative (the spread of ``u0`` grows with ``u0``, as turbulence does,
+    eq. 2.6).
+  * The reach on each Monte Carlo path is the policy's reach at that path's direction, with
+    the turbulence intensity, gust factor and gust rate held at their present values
+    (evaluated every ``DIRECTION_STEP`` of direction and interpolated linearly in ln u_reach);
+    the path's margin is its ``ln u0`` minus that.
+  * The speed and the direction are independent of each other (estimate: in the storm model
+    the direction follows the storm's geometry, the speed its pressure field); the
+    anemometers' innovations of each are equicorrelated with the correlation estimated from
+    the fits' one-step errors (:func:`innovation_correlation`; ``synth-storm`` draws each
+    anemometer's turbulence independently, and the correlation of ARIMA residuals of the
+    10-min means measured on the training storms is -0.06 to 0.31; the first model assumed 1).
+
+  ``model="damped_trend"`` is one damped trend of the margin itself, ``model="arima"`` the
+  first model, ARIMA(p, 1, 0) of the margin (``dz_t = sum_i a_i dz_{t-i} + e_t``, least
+  squares, coefficients and scale from their posterior under the flat prior ``p(a, s^2) ~ 1 /
+  s^2``); both kept for comparison (``scripts/forecast_pit.py``).
+- Uncertainty: each of ``n_paths`` Monte Carlo paths draws its own parameters from their
+  posterior and its own innovations, so the spread holds both the weather's randomness and the
+  uncertainty of a fit to a short history (the one-step predictive is Student's t); paths are
+  seeded per forecast time (``seed``, ``k``): the same inputs give the same numbers, live and
+  offline.
 - A rise: some anemometer's margin reaches zero at some grid point within the horizon (a
   first passage: the maximum over the horizon, not the value at its end; the engine's
   worst-anemometer rule; levels rise at once).  The gust distribution enters through the
@@ -56,9 +72,13 @@ forecast (NaN) for that anemometer.  The grid has one point per ``step``: a cros
 threshold by the 1-s statistics that begins and ends between two grid points is not in the
 model (the rise probability is then understated).  Classes fail-safe in the warning keep
 their published level as the level a rise is counted from; a class with no valid anemometer
-or no assessable reach gets NaN.  No numbers of the dissertation are tuned here: ``p``,
-``step``, ``history`` and ``n_paths`` are modelling choices (defaults below, each with its
-reason).
+or no assessable reach gets NaN.  The structural model holds the turbulence intensity and
+the gust factor at their present values over the horizon (their changes move a risk policy's
+reach by a few per cent, the direction's by up to a factor of four) and interpolates the reach
+between directions 5 degrees apart (a p95 error of 0.02-0.10 in ln u_reach, measured on one
+snapshot of a training storm).  No numbers of the dissertation are tuned here: the model
+grids, ``step``, ``history`` and ``n_paths`` are modelling choices (defaults below, each with
+its reason), chosen before the backtests.
 """
 
 import dataclasses
@@ -77,7 +97,9 @@ HORIZONS = (600.0, 1800.0, 3600.0)
 #: ``p' = 1 / (1 + exp(-(a + b logit p)))`` (logistic / Platt recalibration, Wilks,
 #: *Statistical methods in the atmospheric sciences*, 3rd ed., section 8.4), applied to the
 #: Monte Carlo probabilities only (a class that cannot rise keeps 0); empty: none.
-#: Off, because it did not carry over.  ``scripts/calibrate_forecast.py`` fitted
+#: Off, because it did not carry over (measured on the first model, ``model="arima"`` with
+#: shared innovations; the structural model is not recalibrated).
+#: ``scripts/calibrate_forecast.py`` fitted
 #: ((600, -1.1148, 0.6895), (1800, -0.535, 0.4), (3600, 1.9557, 0.9491)) on six 2-h training
 #: storms (synth-storm seeds 11-16); on the held-out shipped storm and test storms (seeds 1-3)
 #: it made the Brier score worse at 10 min (0.0657 -> 0.0713) and 60 min (0.0731 -> 0.1059),
@@ -589,10 +611,11 @@ class WarningForecaster:
                       rng.standard_normal((len(self.site.anemometers), st.n_paths, steps)),
                       rng.uniform(1e-12, 1.0, (st.n_paths, 2)))
 
-    def margin_paths(self, anemometer_id, vehicle_class, target, now):
+    def margin_paths(self, anemometer_id, vehicle_class, target, now, steps=None):
         """The forecast's paths of ``ln u0 - ln reach(>= target)`` at one anemometer.
 
-        Array (paths, steps) on the grid after ``now``, drawn exactly as :meth:`forecast`
+        Array (paths, steps) on the grid after ``now`` (the first ``steps``; default: to
+        ``max_horizon``), drawn exactly as :meth:`forecast`
         draws them at ``now`` (same seed, same fits, same innovation correlation between the
         valid anemometers); None without a model.  For diagnostics: the PIT of the predicted
         margin (:func:`cw_ros.batch.forecast.pit`).
@@ -606,8 +629,9 @@ class WarningForecaster:
         draws, cache = (last[1], last[2]) if last and last[0] == now else (self._draws(now),
                                                                              {})
         _, paths = self._paths(self._valid(now), c, target, k_now, draws,
-                               {"fits": 0, "short": 0, "rho": []}, cache)
-        return paths.get(anemometer_id)
+                               {"fits": 0, "short": 0, "rho": []}, cache, steps)
+        z = paths.get(anemometer_id)
+        return None if z is None else z[:, :steps]
 
     def _paths(self, valid, c, target, k_now, draws, counts, cache, steps=None):
         """``(fits, paths)`` of the margins to ``target`` at the valid anemometers.
@@ -679,7 +703,9 @@ class WarningForecaster:
         x = np.mod(direction, 2 * math.pi) / DIRECTION_STEP
         j = np.minimum(np.floor(x).astype(np.int64), nodes - 1)
         frac = x - j
-        table = cache.setdefault(("reach", anemometer_id, vehicle_class, target), {})
+        # every level's reach at once: a rise (target level + 1) and a lift (target level)
+        # of the class share the evaluations
+        table = cache.setdefault(("reach", anemometer_id, vehicle_class), {})
         needed = np.unique(np.concatenate([np.unique(j), np.unique(j) + 1]) % nodes)
         a = next(x for x in self.site.anemometers if x.id == anemometer_id)
         c = next(x for x in self.site.classes if x.name == vehicle_class)
@@ -688,9 +714,9 @@ class WarningForecaster:
             if node not in table:
                 turned = dataclasses.replace(snapshot,
                                              mean_direction=float(node * DIRECTION_STEP))
-                r = self._log_reach(a, turned, c, target)
-                table[node] = math.inf if r is None else r[target - 1]
-            value = table[node]
+                table[node] = self._log_reach(a, turned, c, 1)
+            r = table[node]
+            value = math.inf if r is None else r[target - 1]
             values[node] = value if math.isfinite(value) else LOG_REACH_UNREACHABLE
         values[nodes] = values[0]
         return (1.0 - frac) * values[j] + frac * values[j + 1]
