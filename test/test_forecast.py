@@ -369,14 +369,12 @@ def test_forecast_beats_persistence_at_30_min_on_every_storm(storm_backtest):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="not calibrated within the stated band at 30 min: "
-                   "rises are under-forecast at p < 0.2 (0.018 said, 0.149 observed; 0.13 "
-                   "said, 0.40 observed) and over-forecast at p > 0.9 (0.95 said, 0.70 "
-                   "observed). The PIT of the forecast margin shows a bias, not a too narrow "
-                   "spread (realised above the 90 % quantile in 45 % of the cases at 30 min); "
-                   "see docs/engineer.md, Forecast, and scripts/forecast_pit.py. A logistic "
-                   "recalibration fitted on other storms (scripts/calibrate_forecast.py) "
-                   "did not carry over to these: cw_ros.warning.forecast.CALIBRATION")
+# Was a strict xfail with the first model (ARIMA(2,1,0) of the margin, shared innovations):
+# rises under-forecast at p < 0.2 (0.018 said, 0.149 observed) and over-forecast at p > 0.9
+# (0.95 said, 0.70 observed), from a bias of the margin's predictive distribution that came
+# from the reach moving as the wind veers (docs/engineer.md, Forecast).  The structural model
+# (speed and direction forecast, the policy's reach at each path's direction) is calibrated
+# in the band at 10 and 30 min on these storms; at 60 min it is not (bins of p 0.25-0.45).
 def test_forecast_is_calibrated_at_30_min(storm_backtest):
     """Every reliability bin with >= 20 forecasts within the Wilson 95 % interval +- 0.1."""
     _, scores, _ = storm_backtest
