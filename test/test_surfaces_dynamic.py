@@ -359,7 +359,7 @@ class _Oblique:
 def test_adaptive_lines_find_the_design_direction_the_amplitude_axis_misses():
     # along the amplitude axis, 50 deg off the design direction, 10 lines say 1.8e-4 at cov
     # 0.44 where the closed form is 6.2e-3 (heavy-tailed line probabilities: the cov is
-    # no guard); adaptive line sampling turns to the nearest crossing after each batch
+    # no guard); adaptive line sampling turns to the normal of the crossings after each batch
     from scipy import stats
     exact = stats.norm.sf(2.5)
     fixed = dynamic.Settings(lines=10, max_lines=10, check_points=3, screen=False,
@@ -367,17 +367,20 @@ def test_adaptive_lines_find_the_design_direction_the_amplitude_axis_misses():
     rec = dynamic.estimate_point(_Oblique(), np.random.default_rng(3), fixed)
     assert rec["method"] == "line_sampling"
     assert rec["pf"] < exact / 10 and rec["cov"] < 0.5       # the failure the option is for
-    # the default settings with batches of 10: measured over seeds 3-8, the adaptive lines
-    # end within 2 degrees of the design direction at cov 0.15-0.19 in 190-450 calls; along
-    # the axis the cov target is missed and subset simulation takes over (500-1070 calls)
+    # the default settings with batches of 10: the plane through the first batch's crossings
+    # is the limit state itself, so the next batch runs along the design direction and every
+    # line gives the closed form (to the root's xtol); along the axis the cov target is
+    # missed and subset simulation takes over (500-1070 calls over seeds 3-8)
     adaptive = dynamic.Settings(lines=10, check_points=3, screen=False)
     g = _Oblique()
     rec = dynamic.estimate_point(g, np.random.default_rng(3), adaptive)
     design = np.array([np.cos(np.deg2rad(50.0)), np.sin(np.deg2rad(50.0)), 0.0])
-    assert float(np.dot(rec["direction"], design)) > 0.95
+    assert float(np.dot(rec["direction"], design)) > 1.0 - 1e-9
     assert rec["method"] == "line_sampling" and "adaptive" in rec["direction_source"]
     assert rec["cov"] <= adaptive.target_cov
-    assert abs(rec["pf"] - exact) <= 3 * rec["cov"] * rec["pf"]
+    assert rec["pf"] == pytest.approx(exact, rel=3 * 2.5 * adaptive.xtol)
+    # the lines along the axis were a pilot, 50 deg off: not in the estimate
+    assert rec["lines"] == 2 * adaptive.lines and rec["cov"] < 1e-3
     g_fixed = _Oblique()
     along_axis = dynamic.estimate_point(g_fixed, np.random.default_rng(3),
                                         dataclasses.replace(adaptive, adapt_direction=False))
@@ -388,6 +391,70 @@ def test_adaptive_lines_find_the_design_direction_the_amplitude_axis_misses():
     kept = dynamic.estimate_point(_Oblique(), np.random.default_rng(3),
                                   dataclasses.replace(adaptive, adapt_below=1e-5))
     assert kept["direction"] == [1.0, 0.0, 0.0] and "adaptive" not in kept["direction_source"]
+
+
+class _Paraboloid:
+    """g = beta - v1 + kappa / 2 sum_{j >= 2} v_j^2 with v = R u, R turning (u1, u2) by 50 deg.
+
+    Curved (concave for kappa < 0) and off the amplitude axis; P_G = E[Phi(-beta - kappa q /
+    2)] over q chi-square with d - 1 degrees of freedom (rotation invariance), by quadrature.
+    """
+
+    def __init__(self, beta=3.0, kappa=-0.1, dim=7):
+        from cw_ros.reliability import StochasticModel, normal
+        self.variables = StochasticModel([normal(0, 1, name=f"u{i}") for i in range(dim)])
+        self.beta, self.kappa, self.dim, self.n_calls = beta, kappa, dim, 0
+
+    def __call__(self, x):
+        self.n_calls += len(x)
+        c, s = np.cos(np.deg2rad(50.0)), np.sin(np.deg2rad(50.0))
+        v1, v2 = c * x[:, 0] + s * x[:, 1], c * x[:, 1] - s * x[:, 0]
+        return self.beta - v1 + 0.5 * self.kappa * (v2 ** 2 + np.sum(x[:, 2:] ** 2, axis=1))
+
+    def exact(self):
+        from scipy import integrate, stats
+        return integrate.quad(lambda q: stats.norm.sf(self.beta + 0.5 * self.kappa * q)
+                              * stats.chi2.pdf(q, self.dim - 1), 0.0, np.inf)[0]
+
+
+def test_plane_adaptive_lines_on_a_curved_limit_state_off_the_axis():
+    # closed form 3.98e-3 (below adapt_below); measured over seeds 3-12 with the default
+    # settings: the plane rule 0.50-1.17 x exact (mean 0.92) at cov 0.17, all by line sampling,
+    # 438 calls; the nearest crossing (the previous rule) 0.35-1.12 x (mean 0.78), 6 of 10 handed
+    # over to subset simulation, 1007 calls.  A curved domain keeps line probabilities
+    # heavy-tailed, so one seed in ten stops low (0.50 at cov 0.17): the reason the stored
+    # upper bound, not the estimate, is what the policies read near the levels
+    exact = _Paraboloid().exact()
+    ratios, calls = {}, {}
+    for rule in ("plane", "nearest"):
+        settings = dynamic.Settings(check_points=3, screen=False, adapt_rule=rule)
+        ratios[rule], calls[rule] = [], 0
+        for seed in range(3, 13):
+            g = _Paraboloid()
+            rec = dynamic.estimate_point(g, np.random.default_rng(seed), settings)
+            ratios[rule].append(rec["pf"] / exact)
+            calls[rule] += g.n_calls
+            if rule == "plane":
+                assert rec["method"] == "line_sampling", seed
+    assert 0.8 < np.mean(ratios["plane"]) < 1.2 and min(ratios["plane"]) > 0.4
+    assert calls["plane"] < 0.6 * calls["nearest"]
+    assert np.mean(np.abs(np.log(ratios["plane"]))) < np.mean(np.abs(np.log(ratios["nearest"])))
+
+
+def test_no_crossing_is_no_evidence_of_a_small_probability():
+    # along the axis, 50 deg off a convex paraboloid's vertex, no line of 20 crosses within
+    # |c| <= 8 for seed 3: P_G = 0 from line sampling, where the closed form is 1.5e-4; without
+    # an upper neighbour that bounds it, the point goes to subset simulation
+    g = _Paraboloid(kappa=0.3)
+    settings = dynamic.Settings(check_points=3, screen=False, adapt_direction=False)
+    rec = dynamic.estimate_point(g, np.random.default_rng(3), settings)
+    assert rec["method"] == "subset_simulation" and rec["pf"] > 0.0
+    # with an upper neighbour far below the levels (monotone in u0) the zero stands
+    neighbour = {"pf": 1e-6, "upper": 2e-6, "direction": [1.0] + [0.0] * 6, "beta": 4.7,
+                 "slope": 0.0, "roots": None}
+    rec = dynamic.estimate_point(_Paraboloid(kappa=0.3), np.random.default_rng(3), settings,
+                                 neighbour)
+    assert rec["method"] == "line_sampling" and rec["pf"] == 0.0
 
 
 def test_inputs_stay_finite_far_beyond_the_amplitude_axis_lower_end():

@@ -123,6 +123,15 @@ SATURATED = "monotone bound (P_G = 1 below)"   # a point between two screened at
 WARM_SLOPE = 0.2
 EARLY_HANDOVER = 2.0      # projected cov / target above which line sampling stops early
 LINE_C_MAX = 8.0          # line_sampling's default search range |c| <= c_max
+# adaptive lines ("plane"): the fitted normal turns the direction when it is more than 3 deg
+# off, and the lines so far are dropped from the estimate as a pilot when it is more than 20
+# deg off (for a linear limit state one line's cov at beta 2.5 is 0.25 at 5 deg, 1.2 at 20 deg,
+# 4.9 at 50 deg: Phi(-(beta - t sin th) / cos th), t standard normal)
+TURN_COS = math.cos(math.radians(3.0))
+RESET_COS = math.cos(math.radians(20.0))
+# the upper neighbour's upper bound below which a point may use the relaxed cov target: a
+# fifth of the lowest warning level (advisory 5e-3, cw_ros.warning.policies)
+RELAXED_GUARD = 1e-3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -152,7 +161,8 @@ class Settings:
     screen: bool = True          # first batch's lines at their near end first (module notes)
     bisect: bool = True          # bisect a column's run of P_G = 1 (module notes)
     adapt_direction: bool = True  # adaptive line sampling (module notes, step 2) ...
-    adapt_below: float = 1e-2    # ... while the estimate so far is below this
+    adapt_below: float = 1e-2    # ... while the estimate so far is below this ...
+    adapt_rule: str = "plane"    # ... turning to the crossings' normal (or "nearest")
     acceleration: float = 0.0    # a_c in m/s^2 from the gust's onset (section 6.1.1; limit_state)
     # a site gust model (section 7.2, `crosswind site calibrate`), its JSON text, for the gust
     # amplitude instead of eq. 2.74 (empty: eq. 2.74); the text keeps a build's key exact
@@ -174,6 +184,9 @@ class Settings:
         if not (0.0 <= self.relaxed_below < 1.0 and self.relaxed_cov >= self.target_cov):
             raise ValueError(f"relaxed_below must be in [0, 1) and relaxed_cov >= target_cov, "
                              f"got {self.relaxed_below!r}, {self.relaxed_cov!r}")
+        if self.adapt_rule not in ("plane", "nearest"):
+            raise ValueError(f"adapt_rule must be 'plane' or 'nearest', got "
+                             f"{self.adapt_rule!r}")
         if not 0.0 < self.adapt_below <= 1.0:
             raise ValueError(f"adapt_below must be in (0, 1], got {self.adapt_below!r}")
         if not 0.5 < self.confidence < 1.0:
@@ -329,6 +342,26 @@ def _screen(ls, rng, settings, direction):
             "roots": [[None] * settings.lines]}
 
 
+def plane_normal(points):
+    """The hyperplane ``n . u = b`` through crossings of the limit state: ``(n, b)`` or None.
+
+    ``points`` are crossings in standard normal space.  Total least squares: ``n`` is the
+    right singular vector of the centred points with the smallest singular value, oriented
+    away from the origin (``b >= 0``: the origin is safe).  For a linear limit state
+    ``b - n . u`` every crossing lies on the plane, so the fit is exact from ``d + 1`` points
+    in general position; for a curved one it is the mean normal over where the lines meet it.
+    Needs more than ``d + 2`` points (None otherwise: with the turbulence variables, hundreds
+    of dimensions, the direction never turns).  ``b`` is clipped to ``LINE_C_MAX``.
+    """
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[0] <= points.shape[1] + 2:
+        return None
+    centre = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
+    normal = vt[-1] if float(vt[-1] @ centre) >= 0.0 else -vt[-1]
+    return normal, float(min(normal @ centre, LINE_C_MAX))
+
+
 def estimate_point(limit_state, rng, settings, neighbour=None):
     """P_G of one grid point (module notes, steps 1-3).
 
@@ -379,15 +412,24 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
     pf, cov = 0.0, float("inf")
     previous = (neighbour or {}).get("roots") if settings.share else None
 
-    def target(pf):
-        return settings.relaxed_cov if pf < settings.relaxed_below else settings.target_cov
+    # the relaxed target only where monotonicity in u0 already bounds the point far below the
+    # levels: its upper neighbour's upper bound below RELAXED_GUARD (an estimate of its own
+    # could be low by far more than its cov says, module notes)
+    guarded = neighbour is not None and settings.share and neighbour["upper"] < RELAXED_GUARD
 
-    nearest = math.inf      # distance of the nearest crossing found (adaptive directions)
+    def target(pf):
+        if guarded and pf < settings.relaxed_below:
+            return settings.relaxed_cov
+        return settings.target_cov
+
+    nearest = math.inf      # distance of the nearest crossing found (adapt_rule "nearest")
+    surface = []            # the crossings of the lines along the current direction ("plane")
+    adapted = False
+    pilot = 0               # lines of batches along a direction turned away from ("plane")
     batch_direction = []    # the direction each batch ran along
-    while n_lines < settings.max_lines:
-        batch = len(p_lines)
+    for batch in range(settings.max_lines // settings.lines):
         if previous is not None and batch < len(previous) and previous[batch] is not None \
-                and nearest == math.inf:
+                and not adapted:
             # the same lines as the upper neighbour (common random numbers along the column):
             # start each line at its own root there; lines without one start at 0
             start = (np.array([0.0 if c is None else c for c in previous[batch]]),
@@ -397,21 +439,37 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
                           xtol=settings.xtol)
         batch_direction.append(direction)
         roots.append([None if not np.isfinite(c) else float(c) for c in r.details["roots"]])
-        p_so_far = float(np.concatenate(p_lines + [r.details["line_probabilities"]]).mean())
-        if settings.adapt_direction and p_so_far < settings.adapt_below:
-            crossing = r.details["crossings"]
-            norm = np.linalg.norm(crossing, axis=1)
-            norm = np.where(np.isfinite(norm) & (norm > 0.0), norm, np.inf)
-            k = int(np.argmin(norm))
-            if norm[k] < nearest:
-                nearest = float(norm[k])
-                direction = crossing[k] / norm[k]
-                start = (nearest, WARM_SLOPE)
-                source = source if "adaptive" in source else source + ", adaptive"
-
         p_lines.append(r.details["line_probabilities"])
         multi += r.details["lines_multiple_crossings"]
         n_lines += settings.lines
+        crossing = r.details["crossings"]
+        surface.append(crossing[np.all(np.isfinite(crossing), axis=1)])
+        if settings.adapt_direction \
+                and float(np.concatenate(p_lines).mean()) < settings.adapt_below:
+            if settings.adapt_rule == "nearest":
+                norm = np.linalg.norm(crossing, axis=1)
+                norm = np.where(np.isfinite(norm) & (norm > 0.0), norm, np.inf)
+                k = int(np.argmin(norm))
+                if norm[k] < nearest:
+                    nearest = float(norm[k])
+                    direction, start = crossing[k] / norm[k], (nearest, WARM_SLOPE)
+                    adapted = True
+            else:
+                turned = plane_normal(np.concatenate(surface))
+                cosine = float(np.dot(turned[0], direction)) if turned else 1.0
+                if cosine < TURN_COS:
+                    direction, start = turned[0], (turned[1], WARM_SLOPE)
+                    adapted = True
+                if cosine < RESET_COS:
+                    # the lines so far were a pilot far off the limit state's normal: the
+                    # estimate is made of lines along the new direction from here on
+                    # (conditionally unbiased given it; module notes)
+                    pilot += sum(x.size for x in p_lines)
+                    p_lines, surface = [], []
+            if adapted and "adaptive" not in source:
+                source += ", adaptive"
+            if not p_lines:
+                continue
         p = np.concatenate(p_lines)
         pf = float(p.mean())
         cov = float(p.std(ddof=1) / math.sqrt(p.size) / pf) if pf > 0.0 else float("inf")
@@ -420,15 +478,21 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
         # cov falls as 1/sqrt(lines): hand over at once where even max_lines would leave it
         # above EARLY_HANDOVER x the target (the methods are unbiased either way; this only
         # saves the lines that would be discarded)
-        if cov * math.sqrt(n_lines / settings.max_lines) > EARLY_HANDOVER * target(pf):
+        if cov * math.sqrt((n_lines - pilot) / (settings.max_lines - pilot)) \
+                > EARLY_HANDOVER * target(pf):
             break
         if multi > HANDOVER_FRACTION * n_lines:
             break
+    # no lines along the final direction (its last batch turned it), or an estimate below the
+    # floor (no line or hardly one crossed): no evidence that P_G is small unless the direction
+    # is right, so taken only where monotonicity bounds the point (as the relaxed target);
+    # otherwise subset simulation, which needs no direction
+    unfounded = not p_lines or (pf < PROBABILITY_FLOOR and not guarded)
     # the roots a lower neighbour can start from: batches run along the final direction
     roots = [r if np.array_equal(d, direction) else None
              for r, d in zip(roots, batch_direction)]
     method = "line_sampling"
-    if (multi > HANDOVER_FRACTION * n_lines
+    if (multi > HANDOVER_FRACTION * n_lines or unfounded
             or (cov > target(pf) and pf >= PROBABILITY_FLOOR)):
         s = subset_simulation(ls, variables, settings.subset_samples, rng)
         pf, cov, method = float(s.pf), float(s.cov), "subset_simulation"
