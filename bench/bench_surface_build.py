@@ -4,11 +4,13 @@ Run: .venv/bin/python bench/bench_surface_build.py [--quick]
      .venv/bin/python bench/bench_surface_build.py --project CLASS [N]
      .venv/bin/python bench/bench_surface_build.py --compare CLASS [N]
 
-``--compare CLASS N``: N columns of the default grid (a seeded draw), each built alone twice in
-this process, timed the same way (CPU time): with the default settings and with the previous
-ones (no bisection of the run of P_G = 1, xtol 1e-3, no adaptive lines); prints
-both, the ratio, and the projection of the default set from the new cost per column (a
-product, labelled as such).
+``--compare CLASS N [--against RULE]``: N columns of the default grid (a seeded draw), each
+built alone twice in this process, timed the same way (CPU time): with the default settings and
+with the previous ones -- ``--against nearest`` (default): adaptive lines turning to the nearest
+crossing (``adapt_rule`` "nearest", the rule before the plane; the guards of this version);
+``--against ea5e359``: no bisection of the run of P_G = 1, xtol 1e-3, no adaptive lines.
+Prints both, the ratio, the estimates in the warning band (1e-3 to 3e-2) side by side, and the
+projection of the default set from the new cost per column (a product, labelled as such).
 
 ``--project CLASS N``: the cost of the default preset for one class (road or train): N whole
 columns of its default grid (all u0 at one (v0, alpha_w, condition), chosen by a seeded draw)
@@ -123,15 +125,19 @@ def one_column(vehicle, u0, v0, alpha, condition, index, settings, folder):
     return cpu, sum(r["n_calls"] for r in points.values()), points
 
 
-def compare(name, n_columns):
+def compare(name, n_columns, against="nearest"):
     """The default settings against the previous ones (module notes)."""
     vehicle = load_catalogue(default_vehicle_directory(), [name])[name]
     preset = dynamic.preset_for(vehicle, "default")
     u0, v0, alpha = preset["mean_speed"], preset["vehicle_speed"], preset["wind_angle"]
     conditions = preset["conditions"]
     new = preset["settings"]
-    # the default settings of the previous model version (ea5e359)
-    old = dataclasses.replace(new, xtol=1e-3, bisect=False, adapt_direction=False)
+    if against == "ea5e359":   # the default settings of that model version
+        old = dataclasses.replace(new, xtol=1e-3, bisect=False, adapt_direction=False)
+    elif against == "nearest":
+        old = dataclasses.replace(new, adapt_rule="nearest")
+    else:
+        raise SystemExit(f"--against must be nearest or ea5e359, got {against!r}")
     rng = np.random.default_rng(2015)
     cols = v0.size * alpha.size * len(conditions)
     picks = rng.choice(cols, size=n_columns, replace=False)
@@ -143,7 +149,7 @@ def compare(name, n_columns):
         for k in picks:
             iv, rest = divmod(int(k), alpha.size * len(conditions))
             ia, ic = divmod(rest, len(conditions))
-            row = []
+            row, band = [], {}
             for label, settings in (("old", old), ("new", new)):
                 folder = Path(tmp) / label
                 folder.mkdir(exist_ok=True)
@@ -152,8 +158,15 @@ def compare(name, n_columns):
                 totals[label][0] += cpu
                 totals[label][1] += calls
                 row.append(f"{label} CPU {cpu:6.1f} s {calls:6d} calls")
+                band[label] = {int(k): r for k, r in points.items()}
             print(f"  {name} v0 {v0[iv] * 3.6:3.0f} km/h, alpha_w {np.degrees(alpha[ia]):4.0f} "
                   f"deg, {conditions[ic]}: " + " | ".join(row), flush=True)
+            for k in sorted(band["new"], reverse=True):
+                a, b = band["old"][k], band["new"][k]
+                if 1e-3 <= max(a["pf"], b["pf"]) <= 3e-2:
+                    print(f"      u0 {u0[k]:4.0f} m/s: old {a['pf']:.2e} (cov "
+                          f"{a['cov'] or 0:.2f}, {a['method']}) | new {b['pf']:.2e} (cov "
+                          f"{b['cov'] or 0:.2f}, {b['method']})")
     (c0, n0), (c1, n1) = totals["old"], totals["new"]
     print(f"{name}: {n_columns} columns, CPU old {c0:.1f} s / new {c1:.1f} s = x{c0 / c1:.2f}, "
           f"calls x{n0 / n1:.2f} (1 thread, same columns, same process)")
@@ -164,8 +177,10 @@ def compare(name, n_columns):
 def main():
     if "--compare" in sys.argv:
         i = sys.argv.index("--compare")
-        n = int(sys.argv[i + 2]) if len(sys.argv) > i + 2 else 2
-        return compare(sys.argv[i + 1], n)
+        n = int(sys.argv[i + 2]) if len(sys.argv) > i + 2 and sys.argv[i + 2].isdigit() else 2
+        against = (sys.argv[sys.argv.index("--against") + 1] if "--against" in sys.argv
+                   else "nearest")
+        return compare(sys.argv[i + 1], n, against)
     if "--project" in sys.argv:
         i = sys.argv.index("--project")
         n = int(sys.argv[i + 2]) if len(sys.argv) > i + 2 else 2

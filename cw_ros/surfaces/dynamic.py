@@ -16,25 +16,28 @@ Each grid point ``(u0, v0, alpha_w, condition)`` is one limit state
    error estimate (``cw_ros.reliability.form``).
 2. **Line sampling** (eq. 5.15-5.16) along it, in batches of ``Settings.lines`` until the
    coefficient of variation is at most ``Settings.target_cov`` or ``Settings.max_lines`` are
-   used.  **Adaptive** (``Settings.adapt_direction``; advanced line sampling, de Angelis,
-   Patelli & Beer 2015, Structural Safety 52, 170-182): after each batch the direction
-   becomes that of the line crossing nearest the origin found so far, and the next batch
-   starts its secant search at that distance.  Every line's probability is an unbiased
-   estimate of P_G whatever its direction, so the lines of all batches are pooled (eq. 5.16).
-   Why: along the amplitude axis alone the line probabilities are heavy-tailed where the
-   coefficient factors matter, and the estimate can stop at its target cov while it is low
-   -- the dynamic train, straight track, +1 m/s^2, 16 m/s, 160 km/h: 80 lines gave 3.0e-4
-   at cov 0.20 against 6.4e-4 +- 4.5 % by importance sampling at the FORM design point; the
-   adaptive lines 5.1e-4 at cov 0.08 in 875 calls against 1117 (batches of 10, same seed).
-   Only while the estimate so far is below ``Settings.adapt_below`` (1e-2): on a car column
-   (60 km/h, 15 deg, wet) adapting at every point cost 16 164 calls against 9 774, because in
-   7 dimensions every crossing is at least |u_perp| (about 2.4) from the origin, so where P_G
-   is above about 1e-2 the nearest crossing is a noisy direction and the lines along it
-   spread more than along the amplitude axis.  With the gate the same column cost 9 659 calls
-   and its 14-m/s point was estimated by line sampling at 1.5e-3, cov 0.18 (2 017 calls),
-   where the axis handed over to subset simulation (3.8e-3, cov 0.58, 2 382 calls); the train
-   point above gave 5.7e-4 (cov 0.16) and 1.7e-3 (subset simulation, cov 0.52) for two seeds,
-   against 1.4e-4 at cov 0.20 and 7.7e-4 (cov 0.57) along the axis.
+   used.  **Adaptive** (``Settings.adapt_direction``, ``Settings.adapt_rule`` "plane"): after
+   each batch a hyperplane is fitted through the crossings found along the current direction
+   (``plane_normal``, total least squares) and the direction turns to its normal when that is
+   more than 3 deg away; the next batch starts its secant search at the plane's distance from
+   the origin.  For a linear limit state the normal is the design direction and every later
+   line gives the exact answer; for a curved one it is the mean normal where the lines meet
+   the limit state.  When the turn is more than 20 deg, the lines so far are a **pilot** and
+   are left out of the estimate (each batch is unbiased given its direction, which depends
+   only on earlier batches; pooled along a direction that far off, the heavy-tailed pilot
+   lines would dominate the variance).  Why: along the amplitude axis alone the line
+   probabilities are heavy-tailed where the coefficient factors matter, and the estimate
+   can stop at its target cov while it is low -- the dynamic train, straight track,
+   +1 m/s^2, 16 m/s, 160 km/h: 80 lines gave 3.0e-4 at cov 0.20 against 6.4e-4 +- 4.5 % by
+   importance sampling at the FORM design point; with the plane 7.1e-4, 6.3e-4, 6.0e-4 (cov
+   0.05-0.10, about 470 calls each, seeds 1-3).  The previous rule (de Angelis, Patelli &
+   Beer 2015, Structural Safety 52, 170-182: turn to the nearest crossing found, lines
+   pooled; ``adapt_rule`` "nearest") gave 1.7e-3 (subset simulation), 5.7e-4, 6.0e-4 there,
+   and on a concave paraboloid 50 deg off the axis (a test) 0.35-1.12 x the closed form with
+   6 of 10 seeds handed over, against 0.50-1.17 x, all by line sampling, in 44 % of the calls:
+   in 7 dimensions every crossing is at least |u_perp| (about 2.4) from the origin, so the
+   nearest one is a noisy direction.  Only while the estimate so far is below
+   ``Settings.adapt_below`` (1e-2): above it the amplitude axis is good enough.
    Every line is also checked on ``Settings.check_points`` points for a second crossing
    (``line_sampling(check_points=...)``); such lines are solved with all their roots.
 3. **Hand-over.**  If more than ``HANDOVER_FRACTION`` of the lines cross more than once (the
@@ -66,7 +69,12 @@ Cheaper points (measured in ``bench/bench_surface_build.py``):
   points below the run are the same as point by point (tested).  For that column, 12 points
   at 1 take 4 probes at 1 and 2 that stop at their near end, instead of 12 probes.
 - **Relaxed cov far below the warning levels.**  Below ``Settings.relaxed_below`` (1e-4, 50 x
-  below the advisory level) the target cov is ``Settings.relaxed_cov``; the estimate's cov
+  below the advisory level) the target cov is ``Settings.relaxed_cov`` -- only where the upper
+  neighbour's upper bound is below ``RELAXED_GUARD`` (1e-3), so that monotonicity in ``u0``
+  bounds the point below the levels whatever its own estimate says (a first batch along a
+  poor direction can be low by 100 x at cov 0.4: the oblique test, seed 9).  An estimate below
+  ``PROBABILITY_FLOOR`` (no line, or hardly one, crossed) is taken under the same guard only,
+  and otherwise handed to subset simulation; the estimate's cov
   (and so its upper bound) is stored per point and the worst one in the metadata.  Each
   line's crossing is found to ``xtol`` 1e-2 (3 % on its probability at c = 3, a tenth of
   the target cov's spread).
