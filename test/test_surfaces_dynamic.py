@@ -466,3 +466,44 @@ def test_inputs_stay_finite_far_beyond_the_amplitude_axis_lower_end():
     x = ls.variables.to_physical(u)
     assert np.all(np.isfinite(x)) and np.all(x[1:, 0] == 0.0)
     assert np.all(np.isfinite(ls(x)))
+
+
+def test_wind_along_the_road_is_exactly_safe_and_its_bound_is_zero():
+    # alpha_w = -90 deg (tailwind): no cross component, so g is the same for every input; no
+    # line crosses, the point has no upper neighbour, subset simulation sees one g value:
+    # P_G = 0 exactly, bound 0 (it was stored as 1.0, which a policy reading the bound would
+    # take for certain failure and spread over the neighbouring wind angles)
+    ls = GustLimitState(load_model(CATALOGUE["truck"]), 50.0, 80 / 3.6, -np.pi / 2,
+                        FRICTION["dry"])
+    rec = dynamic.estimate_point(ls, np.random.default_rng(1), dynamic.Settings(lines=6))
+    assert rec["pf"] == 0.0 and rec["upper"] == 0.0
+    assert rec["method"] == "subset_simulation (g constant)"
+    # the smaller u0 below it are bounded by it (monotone in u0), not reset to 1
+    below = dynamic.estimate_point(
+        GustLimitState(load_model(CATALOGUE["truck"]), 48.0, 80 / 3.6, -np.pi / 2,
+                       FRICTION["dry"]), np.random.default_rng(1), dynamic.Settings(lines=6),
+        rec)
+    assert below["pf"] == 0.0 and below["upper"] == 0.0
+
+
+class _NeverFails:
+    """g = 10 + 0.01 u1: varies, never fails within 1000 standard deviations."""
+
+    def __init__(self):
+        from cw_ros.reliability import StochasticModel, normal
+        self.variables = StochasticModel([normal(0, 1, name=n) for n in ("A", "b")])
+        self.n_calls = 0
+
+    def __call__(self, x):
+        self.n_calls += len(x)
+        return 10.0 + 0.01 * x[:, 0]
+
+
+def test_no_failure_found_gives_the_bound_of_zero_failures_not_certainty():
+    # subset simulation without a failing sample: the bound is that of 0 failures among the
+    # last level's N samples (-ln 0.05 / N, the "rule of three") times the levels' probability
+    settings = dynamic.Settings(lines=6, subset_samples=100)
+    with pytest.warns(RuntimeWarning, match="subset simulation"):
+        rec = dynamic.estimate_point(_NeverFails(), np.random.default_rng(2), settings)
+    assert rec["method"] == "subset_simulation" and rec["pf"] == 0.0
+    assert 0.0 < rec["upper"] <= -np.log(0.05) / 100

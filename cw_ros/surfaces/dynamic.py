@@ -500,18 +500,49 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
     roots = [r if np.array_equal(d, direction) else None
              for r, d in zip(roots, batch_direction)]
     method = "line_sampling"
+    upper = None
     if (multi > HANDOVER_FRACTION * n_lines or unfounded
             or (cov > target(pf) and pf >= PROBABILITY_FLOOR)):
-        s = subset_simulation(ls, variables, settings.subset_samples, rng)
-        pf, cov, method = float(s.pf), float(s.cov), "subset_simulation"
+        pf, cov, method, upper = _subset_estimate(ls, rng, settings)
+    if upper is None:
+        upper = _upper(pf, cov, settings.confidence)
+    if neighbour is not None and settings.share:
+        upper = min(upper, neighbour["upper"])   # P_G grows with u0 (module notes)
     beta = generalised_beta(min(max(pf, PROBABILITY_FLOOR), 1.0 - 1e-16))
     slope = start[1] if start is not None and np.ndim(start[0]) == 0 else 0.0
     return {"pf": pf, "cov": cov if math.isfinite(cov) else None,
-            "upper": _upper(pf, cov, settings.confidence), "method": method,
+            "upper": upper, "method": method,
             "n_calls": int(ls.n_calls - calls0), "lines": n_lines,
             "multiple_crossings": int(multi), "direction": [float(v) for v in direction],
             "beta": float(beta), "slope": float(slope), "direction_source": source,
             "roots": roots}
+
+
+def _subset_estimate(ls, rng, settings):
+    """``(pf, cov, method, upper)`` by subset simulation; ``upper`` None unless pf is 0.
+
+    Without a failing sample the estimate is 0 and its cov undefined; the bound is then that
+    of zero failures among the last level's ``N`` samples, ``-ln(1 - confidence) / N`` (3 / N
+    at 95 %), times the probability of the levels reached -- unless ``g`` took one value on
+    every sample of that level: the limit state does not depend on its inputs there (the
+    wind along the road, ``alpha_w = +-90 deg``, has no cross component, so no side force,
+    rolling or yawing moment: ``g`` is the same 0.2 for every input), and P_G = 0 exactly.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        s = subset_simulation(ls, ls.variables, settings.subset_samples, rng,
+                              return_samples=True)
+    pf, cov = float(s.pf), float(s.cov)
+    if pf > 0.0:
+        upper = None
+    elif np.ptp(s.g_values) == 0.0 and s.g_values[0] > 0.0:
+        return 0.0, float("inf"), "subset_simulation (g constant)", 0.0
+    else:
+        reached = float(np.prod(s.details["level_probabilities"]))
+        upper = min(1.0, reached * -math.log1p(-settings.confidence) / s.g_values.size)
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return pf, cov, "subset_simulation", upper
 
 
 def _atomic_json(path, obj):
