@@ -137,6 +137,31 @@ def crude_mc(vehicle, model, preset, index, iu, n, store, key):
     return rec
 
 
+def replicate(vehicle, model, preset, index, iu, points, n, seed):
+    """``n`` more estimates of the point by the build's method, each with its own seed.
+
+    As the column does it (``dynamic.estimate_point`` with the column's upper neighbour's
+    record, hence its direction and index), but without the neighbour's per-line roots (those
+    belong to the column seed's lines).  Their mean, against crude Monte Carlo, separates an
+    unlucky draw from a biased estimator.
+    """
+    iv, ia, ic = index
+    settings = preset["settings"]
+    up = points.get(iu + 1)
+    neighbour = None if up is None else dict(up, roots=None)
+    out = []
+    for r in range(n):
+        ls = dynamic.make_limit_state(vehicle.kind, model, preset["mean_speed"][iu],
+                                      preset["vehicle_speed"][iv], preset["wind_angle"][ia],
+                                      preset["conditions"][ic], ROUGHNESS, settings)
+        rng = np.random.default_rng(np.random.SeedSequence(
+            [seed, zlib.crc32(vehicle.vehicle_class.encode()), iv, ia, ic, iu, r]))
+        rec = dynamic.estimate_point(ls, rng, settings, neighbour)
+        out.append({k: rec[k] for k in ("pf", "cov", "method", "lines", "n_calls",
+                                        "multiple_crossings", "direction_source")})
+    return out
+
+
 def save(store):
     path = Path(store["path"])
     write_atomic(path, lambda fh: json.dump({k: v for k, v in store.items() if k != "path"},
@@ -174,6 +199,19 @@ def stored(folder, classes):
     return {"rows": rows}
 
 
+def replicates_line(row):
+    """Mean of the replicate estimates (standard error) against crude MC's estimate."""
+    reps = row.get("replicates", [])
+    p = np.array([r["pf"] for r in reps])
+    s = row["summary"]
+    methods = sorted({r["method"] for r in reps})
+    return (f"{row['class']:<18} u0 {row['u0']:4.0f}: {p.size} replicates mean {p.mean():.2e} "
+            f"+- {p.std(ddof=1) / math.sqrt(p.size):.1e} (min {p.min():.1e}, max {p.max():.1e}, "
+            f"{np.count_nonzero(p < s['p_mc'])} below MC; methods {', '.join(methods)}; "
+            f"{np.mean([r['n_calls'] for r in reps]):.0f} calls) | MC {s['p_mc']:.2e} "
+            f"+- {s['p_mc'] * s['cov_mc']:.1e} | ratio {p.mean() / s['p_mc']:.2f}")
+
+
 def table(store):
     head = (f"{'class':<18} {'u0':>4} {'v0':>4} {'a_w':>4} {'cond':<8} {'method':<18} "
             f"{'P build':>8} {'cov':>5} {'95 % interval':>19} {'calls':>6} | {'P MC':>8} "
@@ -200,6 +238,9 @@ def main(argv=None):
     p.add_argument("--max-samples", type=int, default=50_000)
     p.add_argument("--out", type=Path, default=ROOT / "out" / "validate")
     p.add_argument("--table", action="store_true", help="print the stored results only")
+    p.add_argument("--replicates", type=int, default=0,
+                   help="with this many more seeds, repeat the build's estimate at each "
+                        "stored point (the estimator's mean against crude MC)")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     if args.table:
@@ -223,9 +264,20 @@ def main(argv=None):
                       for i in sorted(points) if 1e-6 < points[i]["pf"] < 1.0), flush=True)
             for iu in pick_points(points):
                 b = points[iu]
+                key = f"{name}/{index}/{iu}"
+                if args.replicates:
+                    if key not in store["rows"]:
+                        continue
+                    row = store["rows"][key]
+                    reps = row.setdefault("replicates", [])
+                    if len(reps) < args.replicates:
+                        reps += replicate(vehicle, model, preset, index, iu, points,
+                                          args.replicates - len(reps), MC_SEED + 1 + len(reps))
+                        save(store)
+                    print(replicates_line(row), flush=True)
+                    continue
                 n = min(args.max_samples,
                         math.ceil((1.0 - b["pf"]) / (b["pf"] * args.cov ** 2) / CHUNK) * CHUNK)
-                key = f"{name}/{index}/{iu}"
                 mc = crude_mc(vehicle, model, preset, index, iu, n, store, key)
                 store["rows"][key] = {
                     "class": name, "column": col, "u0": float(preset["mean_speed"][iu]),
