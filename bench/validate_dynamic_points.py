@@ -205,7 +205,8 @@ def replicates_line(row):
     p = np.array([r["pf"] for r in reps])
     s = row["summary"]
     methods = sorted({r["method"] for r in reps})
-    return (f"{row['class']:<18} u0 {row['u0']:4.0f}: {p.size} replicates mean {p.mean():.2e} "
+    return (f"{row['class']:<18} u0 {row['u0']:4.0f} a_w {row['alpha']:3.0f}: {p.size} "
+            f"replicates mean {p.mean():.2e} "
             f"+- {p.std(ddof=1) / math.sqrt(p.size):.1e} (min {p.min():.1e}, max {p.max():.1e}, "
             f"{np.count_nonzero(p < s['p_mc'])} below MC; methods {', '.join(methods)}; "
             f"{np.mean([r['n_calls'] for r in reps]):.0f} calls) | MC {s['p_mc']:.2e} "
@@ -227,6 +228,10 @@ def table(store):
             f"{s['calls_build']:6d} | {s['p_mc']:8.2e} [{s['ci_mc'][0]:8.2e},"
             f"{s['ci_mc'][1]:8.2e}] {s['k_mc']:4d}/{s['n_mc']:<6d} | {s['ratio']:5.2f} "
             f"{s['z']:5.1f}")
+    reps = [replicates_line(row) for _, row in sorted(store["rows"].items())
+            if row.get("replicates")]
+    if reps:
+        lines += ["", "the build's method repeated with other seeds (--replicates):"] + reps
     return "\n".join(lines)
 
 
@@ -280,6 +285,8 @@ def main(argv=None):
                         math.ceil((1.0 - b["pf"]) / (b["pf"] * args.cov ** 2) / CHUNK) * CHUNK)
                 mc = crude_mc(vehicle, model, preset, index, iu, n, store, key)
                 store["rows"][key] = {
+                    **{k: v for k, v in store["rows"].get(key, {}).items()
+                       if k == "replicates"},
                     "class": name, "column": col, "u0": float(preset["mean_speed"][iu]),
                     "v0": spec[0], "alpha": spec[1], "condition": spec[2],
                     "method": b["method"], "lines": b["lines"],
