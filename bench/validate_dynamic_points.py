@@ -2,7 +2,7 @@
 
 Run: NUMBA_NUM_THREADS=1 nice -n 10 .venv/bin/python bench/validate_dynamic_points.py \
          [--classes car van ...] [--columns 1|2] [--cov 0.1] [--max-samples 50000] \
-         [--out out/validate] [--table]
+         [--out out/validate] [--table] [--replicates N]
 
 For each class, whole columns of the **default** preset (all u0 at one ``(v0, alpha_w,
 condition)``) are built with the default settings and the build's seed through the build's own
@@ -28,6 +28,11 @@ estimate and its Wilson 95 % interval, the calls of each, the ratio build / MC a
 lognormal spread of each estimator; binomial cov for MC).  Results are kept in
 ``<out>/results_<class>.json`` (and the columns' progress files in ``<out>/columns/``), so
 ``--table`` reprints them without simulating, and two runs on other classes can share ``<out>``.
+
+``--replicates N``: at each stored point, the build's estimate repeated with N other seeds
+(``replicate``; no Monte Carlo): their mean against crude Monte Carlo tells a biased estimator
+from an unlucky draw.  Results (13 points, 7 classes): ``docs/engineer.md``, *Known limits of
+the dynamic estimates*.
 """
 
 import argparse
