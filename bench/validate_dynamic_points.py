@@ -3,6 +3,7 @@
 Run: NUMBA_NUM_THREADS=1 nice -n 10 .venv/bin/python bench/validate_dynamic_points.py \
          [--classes car van ...] [--columns 1|2] [--cov 0.1] [--max-samples 50000] \
          [--out out/validate] [--table] [--replicates N]
+     ... validate_dynamic_points.py --check-lines train 160 30 straight 20 300
 
 For each class, whole columns of the **default** preset (all u0 at one ``(v0, alpha_w,
 condition)``) are built with the default settings and the build's seed through the build's own
@@ -204,6 +205,70 @@ def stored(folder, classes):
     return {"rows": rows}
 
 
+def replicates_z(row):
+    """z of the replicates' mean against crude MC (both standard errors)."""
+    p = np.array([r["pf"] for r in row["replicates"]])
+    s = row["summary"]
+    return (p.mean() - s["p_mc"]) / math.sqrt(p.var(ddof=1) / p.size
+                                              + (s["p_mc"] * s["cov_mc"]) ** 2)
+
+
+def check_lines(name, v0_kmh, alpha_deg, condition, u0, n, n_grid=65):
+    """The build's per-line crossings against a fine scan, and its stopping rule, at a point.
+
+    ``n`` lines along the amplitude axis: each line's probability as line sampling computes
+    it in the build (secant search, ``check_points`` check, all roots where it flags a
+    second crossing) against the failing stretches found on ``n_grid`` points of every line
+    (``roots="all"``), paired; then the build's stopping rule (batches of ``lines`` until the
+    cov is at most ``target_cov``, at most ``max_lines``) replayed on resamples of the same
+    line probabilities (no new calls): its mean against the pool's.
+    """
+    import importlib
+    lsm = importlib.import_module("cw_ros.reliability.line_sampling")
+    from cw_ros.reliability.variables import limit_state_in_standard_space
+    vehicle = load_catalogue(default_vehicle_directory(), [name])[name]
+    preset = dynamic.preset_for(vehicle, "default")
+    st = preset["settings"]
+    ls = dynamic.make_limit_state(vehicle.kind, _model(vehicle), u0, v0_kmh / 3.6,
+                                  math.radians(alpha_deg), condition, ROUGHNESS, st)
+    d = ls.variables.dim
+    a = np.eye(d)[0]
+    G = limit_state_in_standard_space(ls, ls.variables)
+    u = np.random.default_rng(99).standard_normal((n, d))
+    up = u - np.outer(u @ a, a)
+
+    def F(lines, c):
+        return G(up[lines] + np.multiply.outer(c, a))
+
+    p1, root, _, _, beyond, never, always = lsm._single_roots(F, n, 0.0, 0.0, 8.0, st.xtol,
+                                                              20)
+    multi = np.flatnonzero(lsm._multiple_crossings(F, n, root, beyond, never, always, 8.0,
+                                                   st.check_points, st.xtol))
+    pb = p1.copy()
+    if multi.size:
+        pb[multi] = lsm._all_roots(lambda j, c: F(multi[j], c), multi.size, 8.0, 17,
+                                   st.xtol)[0]
+    pf = lsm._all_roots(F, n, 8.0, n_grid, 1e-3)[0]
+    diff = pf - pb
+    print(f"{name} u0 {u0:g}, {v0_kmh:g} km/h, {alpha_deg:g} deg, {condition}: {n} lines "
+          f"along the axis: build's roots {pb.mean():.3e} (cov "
+          f"{pb.std(ddof=1) / math.sqrt(n) / pb.mean():.2f}), {n_grid}-point scan "
+          f"{pf.mean():.3e}, paired difference {diff.mean():.1e} +- "
+          f"{diff.std(ddof=1) / math.sqrt(n):.1e}, second crossings flagged {multi.size}, "
+          f"{ls.n_calls} calls")
+    rng = np.random.default_rng(5)
+    est = []
+    for _ in range(20000):
+        p = np.empty(0)
+        while p.size < st.max_lines:
+            p = np.r_[p, rng.choice(pb, st.lines)]
+            if p.std(ddof=1) / math.sqrt(p.size) <= st.target_cov * p.mean():
+                break
+        est.append(p.mean())
+    print(f"  stopping rule replayed on resampled lines: mean {np.mean(est):.3e}, ratio to "
+          f"the pool {np.mean(est) / pb.mean():.3f}")
+
+
 def replicates_line(row):
     """Mean of the replicate estimates (standard error) against crude MC's estimate."""
     reps = row.get("replicates", [])
@@ -233,10 +298,19 @@ def table(store):
             f"{s['calls_build']:6d} | {s['p_mc']:8.2e} [{s['ci_mc'][0]:8.2e},"
             f"{s['ci_mc'][1]:8.2e}] {s['k_mc']:4d}/{s['n_mc']:<6d} | {s['ratio']:5.2f} "
             f"{s['z']:5.1f}")
+    rows = list(store["rows"].values())
+    if rows:
+        z = [r["summary"]["z"] for r in rows]
+        lr = [math.log(r["summary"]["ratio"]) for r in rows]
+        lines.append(f"{len(rows)} points: geometric-mean ratio {math.exp(np.mean(lr)):.2f}, "
+                     f"pooled z (sum z / sqrt n) {np.sum(z) / math.sqrt(len(z)):.1f}, "
+                     f"intervals overlapping {sum(r['summary']['overlap'] for r in rows)}")
     reps = [replicates_line(row) for _, row in sorted(store["rows"].items())
             if row.get("replicates")]
     if reps:
+        z = [replicates_z(row) for row in rows if row.get("replicates")]
         lines += ["", "the build's method repeated with other seeds (--replicates):"] + reps
+        lines.append(f"pooled z of the replicate means {np.sum(z) / math.sqrt(len(z)):.1f}")
     return "\n".join(lines)
 
 
@@ -251,7 +325,14 @@ def main(argv=None):
     p.add_argument("--replicates", type=int, default=0,
                    help="with this many more seeds, repeat the build's estimate at each "
                         "stored point (the estimator's mean against crude MC)")
+    p.add_argument("--check-lines", nargs=6, metavar=("CLASS", "V0_KMH", "ALPHA_DEG", "COND",
+                                                      "U0", "N"),
+                   help="the per-line roots and the stopping rule at one point "
+                        "(check_lines), e.g. train 160 30 straight 20 300")
     args = p.parse_args(argv)
+    if args.check_lines:
+        c, v, a, cond, u, n = args.check_lines
+        return check_lines(c, float(v), float(a), cond, float(u), int(n))
     args.out.mkdir(parents=True, exist_ok=True)
     if args.table:
         return print(table(stored(args.out, args.classes)))
