@@ -506,8 +506,12 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
         pf, cov, method, upper = _subset_estimate(ls, rng, settings)
     if upper is None:
         upper = _upper(pf, cov, settings.confidence)
-    if neighbour is not None and settings.share:
-        upper = min(upper, neighbour["upper"])   # P_G grows with u0 (module notes)
+    if pf <= 0.0 and neighbour is not None and settings.share:
+        # no failure seen here: the bound from this point's own samples is weak (1 from line
+        # sampling, the zero-failure bound from subset simulation), while P_G grows with u0, so
+        # the upper neighbour's bound holds too (only here: the minimum of two bounds covers
+        # less than either, so it is not taken where this point has evidence of its own)
+        upper = min(upper, neighbour["upper"])
     beta = generalised_beta(min(max(pf, PROBABILITY_FLOOR), 1.0 - 1e-16))
     slope = start[1] if start is not None and np.ndim(start[0]) == 0 else 0.0
     return {"pf": pf, "cov": cov if math.isfinite(cov) else None,
