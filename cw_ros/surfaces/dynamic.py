@@ -452,8 +452,8 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
         n_lines += settings.lines
         crossing = r.details["crossings"]
         surface.append(crossing[np.all(np.isfinite(crossing), axis=1)])
-        if settings.adapt_direction \
-                and float(np.concatenate(p_lines).mean()) < settings.adapt_below:
+        p = np.concatenate(p_lines)
+        if settings.adapt_direction and float(p.mean()) < settings.adapt_below:
             if settings.adapt_rule == "nearest":
                 norm = np.linalg.norm(crossing, axis=1)
                 norm = np.where(np.isfinite(norm) & (norm > 0.0), norm, np.inf)
@@ -472,13 +472,12 @@ def estimate_point(limit_state, rng, settings, neighbour=None):
                     # the lines so far were a pilot far off the limit state's normal: the
                     # estimate is made of lines along the new direction from here on
                     # (conditionally unbiased given it; module notes)
-                    pilot += sum(x.size for x in p_lines)
+                    pilot += p.size
                     p_lines, surface = [], []
             if adapted and "adaptive" not in source:
                 source += ", adaptive"
             if not p_lines:
                 continue
-        p = np.concatenate(p_lines)
         pf = float(p.mean())
         cov = float(p.std(ddof=1) / math.sqrt(p.size) / pf) if pf > 0.0 else float("inf")
         if cov <= target(pf) or pf < PROBABILITY_FLOOR:
