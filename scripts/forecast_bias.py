@@ -26,7 +26,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scripts"))
 from cw_ros.batch.analyze import analyze  # noqa: E402
-from cw_ros.batch.forecast import _feed, statistics_of_analysis  # noqa: E402
+from cw_ros.batch.forecast import (  # noqa: E402
+    _feed, realised_forecaster, statistics_of_analysis,
+)
 from cw_ros.messages import CLOSED  # noqa: E402
 from cw_ros.warning.forecast import (ForecastScheduler, ForecastSettings,  # noqa: E402
                                      WarningForecaster, _margin)
@@ -73,12 +75,7 @@ def main():
 
 
 def _correlations(statistics):
-    span = max(float(s.stamp) for _, s in statistics) - min(float(s.stamp)
-                                                             for _, s in statistics)
-    realised = WarningForecaster(site, surfaces, settings=dataclasses.replace(
-        st, history=span + 2 * st.step))
-    for a, s in statistics:
-        realised.add_statistics(a, s)
+    realised = realised_forecaster(site, surfaces, None, st, statistics)
     ids = [a.id for a in site.anemometers][:2]
     ks = sorted(set(realised._series[ids[0]].bins) & set(realised._series[ids[1]].bins))
     ds = [np.diff([realised._series[i].bins[k][0] for k in ks]) for i in ids]
@@ -92,12 +89,7 @@ def _correlations(statistics):
 
 
 def _record(bag, result, statistics, rows, oracle):
-    span = max(float(s.stamp) for _, s in statistics) - min(float(s.stamp)
-                                                             for _, s in statistics)
-    realised = WarningForecaster(site, surfaces, policy=result.policies[0],
-                                 settings=dataclasses.replace(st, history=span + 2 * st.step))
-    for a, s in statistics:
-        realised.add_statistics(a, s)
+    realised = realised_forecaster(site, surfaces, result.policies[0], st, statistics)
     steps = [int(round(h / st.step)) for h in st.horizons]
     states = result.states[result.policies[0]]
 

@@ -168,6 +168,20 @@ def pairs(forecasts, result, policy=None, end=None):
     return {h: np.array(v) for h, v in out.items()}
 
 
+def realised_forecaster(site, surfaces, policy, settings, statistics):
+    """A forecaster fed with the whole record, its history long enough to keep all of it.
+
+    Its series hold what the grid later held: the realised margins the PIT compares with.
+    """
+    span = max((float(s.stamp) for _, s in statistics), default=0.0) - min(
+        (float(s.stamp) for _, s in statistics), default=0.0)
+    realised = WarningForecaster(site, surfaces, policy=policy, settings=dataclasses.replace(
+        settings, history=max(settings.history, span + 2 * settings.step)))
+    for anemometer_id, snapshot in statistics:
+        realised.add_statistics(anemometer_id, snapshot)
+    return realised
+
+
 def pit(site, result, statistics, policy=None, settings=ForecastSettings(), surfaces=None):
     """PIT values of the forecast margin to the next level: ``{horizon: array (n, 2)}``.
 
@@ -181,12 +195,7 @@ def pit(site, result, statistics, policy=None, settings=ForecastSettings(), surf
     policy = result.policies[0] if policy is None else policy
     if surfaces is None:
         surfaces = load_site_surfaces(site, missing_ok=True)
-    span = max((float(s.stamp) for _, s in statistics), default=0.0) - min(
-        (float(s.stamp) for _, s in statistics), default=0.0)
-    realised = WarningForecaster(site, surfaces, policy=policy, settings=dataclasses.replace(
-        settings, history=max(settings.history, span + 2 * settings.step)))
-    for anemometer_id, snapshot in statistics:
-        realised.add_statistics(anemometer_id, snapshot)
+    realised = realised_forecaster(site, surfaces, policy, settings, statistics)
     steps = [int(round(h / settings.step)) for h in settings.horizons]
     out = {h: [] for h in settings.horizons}
 
