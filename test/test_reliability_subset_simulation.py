@@ -116,6 +116,26 @@ def test_unreached_failure_domain_warns_and_reports_zero():
     assert r.pf == 0.0 and r.cov == np.inf
 
 
+def test_stop_below_ends_at_the_first_level_that_bounds_pf_under_it():
+    # g = 8.5 - u: pf = Phi(-8.5) = 9.5e-18 (closed form), far below the 1e-9 asked for; the
+    # run stops at the first level whose zero-failure bound (levels' probability x 3.0 / N) is
+    # at most 1e-9, silently, and that bound covers the closed form
+    import warnings
+
+    exact = stats.norm.sf(8.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        r = subset_simulation(lambda x: 8.5 - x[:, 0], [normal(0, 1)], 200, rng=4,
+                              stop_below=1e-9)
+    levels = np.asarray(r.details["level_probabilities"])
+    bound = levels.prod() * -np.log(0.05) / 200
+    assert r.details["stopped_below"] and not r.details["reached_failure"]
+    assert bound <= 1e-9 < levels[:-1].prod() * -np.log(0.05) / 200
+    assert exact < bound and r.pf <= bound
+    full = subset_simulation(lambda x: 8.5 - x[:, 0], [normal(0, 1)], 200, rng=4)
+    assert full.details["reached_failure"] and r.n_calls < full.n_calls
+
+
 def test_same_seed_same_estimate():
     p = cantilever()
     a = subset_simulation(p.g, p.variables, 500, rng=9)

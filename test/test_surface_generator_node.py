@@ -53,6 +53,7 @@ def test_the_node_builds_publishes_progress_and_announces_the_surface(tmp_path, 
     assert u.model == "dynamic" and u.preset == "ci" and u.seed == 3
     s = load_surface(path)
     assert s.metadata["model"] == "dynamic" and s.probability_table.shape == (2, 2, 2, 1)
+    assert s.metadata["provenance"]["node"].endswith("surface_generator")
     assert not (tmp_path / "out" / "truck.npz.progress").exists()
     assert (tmp_path / "out" / "build_logs" / "truck" / "metadata.yaml").exists()
     running = [p for p in progress if p.state == "running"]

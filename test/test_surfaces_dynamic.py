@@ -4,10 +4,12 @@ import dataclasses
 import json
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
 
+import cw_ros
 from cw_ros.reliability import line_sampling, monte_carlo, subset_simulation
 from cw_ros.surfaces import dynamic
 from cw_ros.surfaces.io import load_surface
@@ -101,6 +103,11 @@ def test_command_line_ci_preset_writes_a_dynamic_surface(tmp_path):
     s = load_surface(tmp_path / "truck.npz")
     assert s.metadata["model"] == "dynamic" and s.metadata["preset"] == "ci"
     assert "reference height" in s.metadata["u0_height"]
+    # what made the file: the command as typed and the code it ran
+    prov = s.metadata["provenance"]
+    assert prov["command"] == ("crosswind surfaces build --model dynamic --preset ci --classes "
+                               f"truck --out {tmp_path} --workers 2")
+    assert prov["workers"] == 2 and prov["code_version"].startswith(cw_ros.__version__)
     assert not (tmp_path / "truck.npz.progress").exists()
     # P_G grows with u0 (18 -> 30 m/s) at every (v0, alpha_w, condition)
     assert np.all(s.probability_table[1] >= s.probability_table[0])
@@ -180,19 +187,44 @@ def test_rail_long_gust_unloading_is_the_quasi_static_one():
     from cw_ros.vehicles.quasi_static import QuasiStaticModel, rail_curve_unloading
     vehicle = _rail_vehicle()
     qs = QuasiStaticModel.from_vehicle(RAIL)
-    for track in ("straight", "curve_inner"):
+    for track in ("straight", "curve_inner", "curve_outer"):
         ls = dynamic.RailGustLimitState(vehicle, 16.0, 160 / 3.6, 0.0, track, t_cap=60.0)
         x = np.array([[12.0, 60.0] + [0.0] * (ls.variables.dim - 2)])
         dq = 0.9 - ls(x)[0]
         f = ls.factors(x)[0]
+        # the loads of inner-side wind, flipped by hand for the outer side (Zhang 2015,
+        # figure 4.28: wind from the outer side pushes towards the inner rail)
         exc = rv.excitation_from_wind(np.array([[28.0, 28.0]]), 160 / 3.6, 0.0,
                                       ls.coefficients, ls.a_y[0], ls.a_z[0], factors=f[None])
-        _, _, q_in = rv.static_equilibrium(vehicle, *exc[0, 0, :3], a_y=ls.a_y[0],
-                                           a_z=ls.a_z[0])
-        assert dq == pytest.approx(1.0 - q_in / (0.5 * vehicle.mass * 9.80665), rel=0.01)
+        side_force, lift, roll = exc[0, 0, :3] * np.array([ls.wind_side, 1.0, ls.wind_side])
+        _, q_out, q_in = rv.static_equilibrium(vehicle, side_force, lift, roll, a_y=ls.a_y[0],
+                                               a_z=ls.a_z[0])
+        q_windward = q_in if ls.wind_side > 0 else q_out
+        assert dq == pytest.approx(1.0 - q_windward / (0.5 * vehicle.mass * 9.80665), rel=0.01)
         rigid = rail_curve_unloading(28.0, 160 / 3.6, 0.0, qs, vehicle.cg_height,
                                      ls.curvature, ls.cant, ls.wind_side, factors=f)
         assert 1.0 < dq / rigid < 1.3, (track, dq, rigid)
+
+
+def test_rail_curve_wind_side_orders_the_unloading_as_figure_6_21():
+    # Zhang (2015) section 4.2 (figure 4.28, text line 2068) and figure 6.21: with cant
+    # deficiency (160 km/h on R = 2000 m, 100 mm: a_y = +0.33 m/s^2) wind from the inner side
+    # (blowing outwards, with the unbalanced acceleration) unloads its windward wheels more than
+    # on straight track and wind from the outer side less; with cant excess (a standing or slow
+    # train: a_y < 0) the other way round.  Per sample, on common random inputs.  (Until this
+    # test the outer-side limit state read the leeward wheels: it never failed.)
+    vehicle = _rail_vehicle()
+    rng = np.random.default_rng(7)
+    for v0, worse, better in ((160 / 3.6, "curve_inner", "curve_outer"),
+                              (0.0, "curve_outer", "curve_inner"),
+                              (80 / 3.6, "curve_outer", "curve_inner")):
+        cases = {t: dynamic.RailGustLimitState(vehicle, 24.0, v0, 0.0, t)
+                 for t in ("straight", "curve_inner", "curve_outer")}
+        u = rng.standard_normal((12, cases["straight"].variables.dim))
+        x = cases["straight"].variables.to_physical(u)
+        dq = {t: 0.9 - ls(x) for t, ls in cases.items()}
+        assert np.all(dq[worse] > dq["straight"] + 0.02), (v0, dq)
+        assert np.all(dq[better] < dq["straight"] - 0.02), (v0, dq)
 
 
 def test_rail_acceleration_raises_and_braking_lowers_the_failure_probability():
@@ -226,8 +258,12 @@ def test_rail_ci_build_covers_straight_track_and_both_curve_sides(tmp_path):
     assert s.metadata["parameters"]["tracks"]["curve_inner"]["cant"] == 0.1
     table = s.probability_table
     assert np.all(table[1] >= table[0])            # P_G grows with u0
-    # figure 6.21: on the curve at speed (cant deficiency) wind from the inner side is worse
-    assert np.all(table[..., 1] >= table[..., 2])
+    # figure 6.21: on the curve at speed (200 km/h: cant deficiency, a_y = +0.89 m/s^2) wind
+    # from the inner side is worse; at 120 km/h (a_y = -0.10 m/s^2, nearly balanced) the
+    # outer side fails too, as on straight track (model 0.1 read the outer side's leeward
+    # wheels and never failed there)
+    assert np.all(table[:, 1, :, 1] >= table[:, 1, :, 2])
+    assert np.all(table[:, 0, :, 2] > 0.1 * table[:, 0, :, 0])
     with pytest.raises(ValueError, match="track case"):
         dynamic.build_dynamic_surface(RAIL, tmp_path / "x.npz", p["mean_speed"],
                                       p["vehicle_speed"], p["wind_angle"], ("wet",))
@@ -502,8 +538,13 @@ class _NeverFails:
 def test_no_failure_found_gives_the_bound_of_zero_failures_not_certainty():
     # subset simulation without a failing sample: the bound is that of 0 failures among the
     # last level's N samples (-ln 0.05 / N, the "rule of three") times the levels' probability
+    # -- stopped at the first level whose bound is below the surface's floor (about 11 at
+    # N = 100: 0.1^11 x 3.0 / 100 = 3e-13), with no "poor estimate" warning: a bound, on
+    # purpose, and no calls spent on levels the surface would not keep
     settings = dynamic.Settings(lines=6, subset_samples=100)
-    with pytest.warns(RuntimeWarning, match="subset simulation"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
         rec = dynamic.estimate_point(_NeverFails(), np.random.default_rng(2), settings)
     assert rec["method"] == "subset_simulation" and rec["pf"] == 0.0
-    assert 0.0 < rec["upper"] <= -np.log(0.05) / 100
+    assert 0.1 * dynamic.PROBABILITY_FLOOR < rec["upper"] <= dynamic.PROBABILITY_FLOOR
+    assert rec["n_calls"] < 20 * 100 * 0.7, rec["n_calls"]     # 20 levels: about 1 900

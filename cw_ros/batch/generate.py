@@ -14,6 +14,7 @@ import dataclasses
 import hashlib
 import math
 import shutil
+import subprocess
 import time
 from pathlib import Path
 
@@ -58,7 +59,7 @@ class Written:
 
 def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, scheduler=None,
              roughness_length=0.05, probability_dtype=np.float32, log_dir=None,
-             on_progress=None, on_written=None, grid=None, settings=None):
+             on_progress=None, on_written=None, grid=None, settings=None, provenance=None):
     """Build, write and log the dynamic surface of every class of ``catalogue``.
 
     Parameters
@@ -82,6 +83,9 @@ def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, sch
     settings : dict, optional
         ``dynamic.Settings`` fields replacing the preset's (``acceleration``, ``gust_model``,
         ``turbulence``, ...), recorded in each file's metadata.
+    provenance : dict, optional
+        What made the file (the CLI gives its ``command`` line, the node its parameters),
+        stored as ``metadata["provenance"]`` with the ``code_version`` (:func:`code_version`).
 
     Returns
     -------
@@ -132,6 +136,7 @@ def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, sch
         if log_dir is not None:
             log = str(write_build_log(Path(log_dir) / name, vehicle, progress_dir, grid,
                                       surface.metadata))
+        surface.metadata["provenance"] = dict(provenance or {}, code_version=code_version())
         save_surface(surface, path, probability_dtype=probability_dtype)
         sha = hashlib.sha256(path.read_bytes()).hexdigest()
         shutil.rmtree(progress_dir, ignore_errors=True)
@@ -161,3 +166,17 @@ def _grid(preset, grid, settings):
     if settings:
         out["settings"] = dataclasses.replace(out["settings"], **settings)
     return out
+
+
+def code_version():
+    """The package's version and, in a git checkout, its commit (``+dirty`` with changes)."""
+    from cw_ros import __version__
+    here = Path(__file__).resolve().parent
+    try:
+        run = dict(cwd=here, capture_output=True, text=True, timeout=10, check=True)
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], **run).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               **run).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return __version__
+    return f"{__version__} ({commit}{'+dirty' if dirty else ''})"

@@ -43,6 +43,7 @@ def main(argv=None):
     """Entry point of ``crosswind``; returns the process exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)   # recorded by what it writes
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

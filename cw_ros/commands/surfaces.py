@@ -18,6 +18,7 @@ the critical-wind table (``cw_ros.batch.critical``) and ``fidelity`` writes the 
 
 import json
 import math
+import shlex
 import time
 from pathlib import Path
 
@@ -302,7 +303,8 @@ def _run_dynamic(args, catalogue):
              probability_dtype=np.float64 if args.float64 else np.float32,
              log_dir=None if args.no_log else (args.log_dir or args.out / "build_logs"),
              on_progress=None if bar is None else bar.update, on_written=written,
-             settings=settings)
+             settings=settings, provenance={"command": "crosswind " + shlex.join(args.argv),
+                                            "workers": args.workers})
     return 0
 
 

@@ -154,7 +154,9 @@ class SurfaceGeneratorNode(ManagedNode):
                      workers=self.workers, scheduler=self.scheduler or None,
                      roughness_length=self.roughness_length, log_dir=log_dir,
                      on_progress=self._on_progress, on_written=self._on_written,
-                     grid=self.grid)
+                     grid=self.grid,
+                     provenance={"node": self.get_fully_qualified_name(),
+                                 "workers": self.workers})
         except Exception as exc:  # a failed build is reported, the node stays up
             self.failed = f"{type(exc).__name__}: {short_message(exc)}"
             self.get_logger().error(f"build failed: {self.failed}")

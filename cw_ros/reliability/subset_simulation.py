@@ -82,7 +82,7 @@ def _mmh_chains(G, seeds, g_seeds, threshold, n_s, rng, proposal_std):
 
 
 def subset_simulation(g, variables, n_per_level, rng, p0=0.1, *, max_levels=20,
-                      proposal_std=1.0, confidence=0.95, return_samples=False):
+                      proposal_std=1.0, confidence=0.95, return_samples=False, stop_below=0.0):
     """Failure probability by subset simulation (eq. 5.17), Au & Beck (2001).
 
     Parameters
@@ -107,6 +107,12 @@ def subset_simulation(g, variables, n_per_level, rng, p0=0.1, *, max_levels=20,
         Level of the confidence interval (lognormal approximation).
     return_samples : bool
         Return the last level's samples (physical) and their ``g`` values.
+    stop_below : float
+        Stop, before the failure domain is reached, once the levels' probability times the
+        zero-failure bound of one level's ``N`` samples, ``-ln(1 - confidence) / N``, is at
+        most this: ``pf`` is then known to be below it (the caller does not resolve smaller
+        values) and is estimated from the last level's samples as at ``max_levels``, without
+        the warning; ``details["stopped_below"]`` says so.  0 (default): never.
 
     Returns
     -------
@@ -159,7 +165,8 @@ def subset_simulation(g, variables, n_per_level, rng, p0=0.1, *, max_levels=20,
     chains = None  # (n_s, n_c) layout of the current level's samples, None for level 0
     pf, cov2, cov_sum = 1.0, 0.0, 0.0
     thresholds, probabilities, gammas, acceptance = [], [], [], []
-    reached = False
+    reached = stopped = False
+    zero_failure_bound = -np.log1p(-confidence) / n
     for level in range(max_levels):
         n_fail = int(np.count_nonzero(values <= 0.0))
         order = np.argsort(values, kind="stable")
@@ -190,11 +197,16 @@ def subset_simulation(g, variables, n_per_level, rng, p0=0.1, *, max_levels=20,
         acceptance.append(rate)
         u, values = chain_u.reshape(n, model.dim), chain_g.reshape(n)
         chains = (n_s, n_c)
+        if pf * zero_failure_bound <= stop_below:
+            stopped = True
+            break
     if not reached:
         # The failure domain was not reached: the last level's count gives pf (maybe 0).
         n_fail = int(np.count_nonzero(values <= 0.0))
-        warnings.warn(f"subset simulation stopped after {len(thresholds)} levels above the "
-                      "failure threshold; pf is a poor estimate", RuntimeWarning, stacklevel=2)
+        if not stopped:
+            warnings.warn(f"subset simulation stopped after {len(thresholds)} levels above "
+                          "the failure threshold; pf is a poor estimate", RuntimeWarning,
+                          stacklevel=2)
         last = n_fail / n
         pf *= last
         cov2 = cov2 + _level_cov2(last, n, 0.0) if last > 0 else float("inf")
@@ -208,4 +220,5 @@ def subset_simulation(g, variables, n_per_level, rng, p0=0.1, *, max_levels=20,
         g_values=values.copy() if return_samples else None,
         details={"thresholds": thresholds, "level_probabilities": probabilities,
                  "gammas": gammas, "acceptance_rates": acceptance, "reached_failure": reached,
+                 "stopped_below": stopped,
                  "cov_fully_correlated": float(cov_sum) if pf > 0 else float("inf")})

@@ -120,7 +120,8 @@ from cw_ros.surfaces.recording import SampleRecorder
 from cw_ros.surfaces.scheduling import run_columns
 from cw_ros.vehicles.road_vehicle import FRICTION
 
-MODEL_VERSION = "0.1"
+MODEL_VERSION = "0.2"   # 0.2: rail wind from the outer side loads its own side (0.1 read the
+                        # leeward wheels there); subset simulation stops at the floor
 HANDOVER_FRACTION = 0.3   # lines with several crossings above which subset simulation takes over
 SKIP_BELOW = 1e-10        # P_G below which smaller u0 are bounded by monotonicity (module notes)
 PROBABILITY_FLOOR = 1e-12
@@ -533,7 +534,11 @@ def _subset_estimate(ls, rng, settings):
     """
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RuntimeWarning)
+        # no level beyond the one that bounds P_G below the floor: the surface keeps nothing
+        # smaller (at a column's top point that never fails, 11-12 levels instead of 20,
+        # about 2 000 of 4 200 calls at N = 200)
         s = subset_simulation(ls, ls.variables, settings.subset_samples, rng,
+                              confidence=settings.confidence, stop_below=PROBABILITY_FLOOR,
                               return_samples=True)
     pf, cov = float(s.pf), float(s.cov)
     if pf > 0.0:

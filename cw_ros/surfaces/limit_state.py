@@ -417,9 +417,11 @@ class RailGustLimitState:
         winds = self.winds(x)
         f = self.factors(x)
         # v(t) enters the relative wind (eq. 3.6-3.8) through excitation_from_wind's v0
+        # the loads for wind from the track case's side (orient), whose windward wheels
+        # simulate then reads: both take wind_side
         exc = rail_vehicle.excitation_from_wind(winds, self.speed, self.alpha_w,
                                                 self.coefficients, self.a_y, self.a_z,
-                                                factors=f)
+                                                factors=f, wind_side=self.wind_side)
         return rail_vehicle.simulate(self.model, exc, DT_IN, wind_side=self.wind_side,
                                      record_every=record_every)
 

@@ -711,7 +711,7 @@ def simulate(vehicle, excitation, dt_excitation, duration=None, dt=2.5e-3, windo
 
 
 def excitation_from_wind(wind, v0, alpha_w, coefficients, a_y=0.0, a_z=GRAVITY,
-                         air_density=1.225, factors=None):
+                         air_density=1.225, factors=None, wind_side=1):
     """Excitation channels from wind histories (eq. 3.1-3.5, 3.9) and track accelerations.
 
     Parameters
@@ -727,17 +727,21 @@ def excitation_from_wind(wind, v0, alpha_w, coefficients, a_y=0.0, a_z=GRAVITY,
         Track-plane accelerations (``CurvedTrack.accelerations``).
     factors : ndarray (n, 3), optional
         Multiplicative factors on side force, lift and rolling moment.
+    wind_side : int or array (n,)
+        +1 wind from the inner side (loads towards ``+y``, outwards), -1 from the outer side
+        (:func:`orient`); pass the same value to :func:`simulate`, which takes it to choose
+        the windward wheels.
 
     Returns
     -------
     ndarray (n, n_e, 5)
-        Loads in the track axes with the wind pushing towards ``+y`` (wind from the inner
-        side, ``wind_side = +1`` in :func:`simulate`); :func:`orient` flips them for wind
-        from the outer side.
+        Loads in the track axes for wind from ``wind_side``.
     """
     u = np.atleast_2d(np.asarray(wind, dtype=float))
     if not np.all(np.isfinite(u)) or np.any(u < 0.0):
         raise RailVehicleError("wind: must be finite and >= 0 everywhere")
+    if not np.all(np.isin(np.asarray(wind_side, dtype=float), (-1.0, 1.0))):
+        raise RailVehicleError(f"wind_side: must be +1 (inner) or -1 (outer), got {wind_side!r}")
     v_res, psi = relative_wind(u, v0, alpha_w)
     qa = 0.5 * air_density * v_res * v_res * coefficients.reference_area
     out = np.empty(u.shape + (5,))
@@ -751,7 +755,7 @@ def excitation_from_wind(wind, v0, alpha_w, coefficients, a_y=0.0, a_z=GRAVITY,
         out[..., :3] *= f[:, None, :]
     out[..., 3] = a_y
     out[..., 4] = a_z
-    return out
+    return orient(out, wind_side) if np.any(np.asarray(wind_side) != 1) else out
 
 
 def with_irregularity(excitation, irregularity):
