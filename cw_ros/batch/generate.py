@@ -102,6 +102,7 @@ def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, sch
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
+    version = code_version()       # at the start: the code that runs, whatever changes later
     names = list(catalogue)
     for k, name in enumerate(names):
         vehicle, grid = catalogue[name], grids[name]
@@ -136,7 +137,7 @@ def generate(catalogue, out_dir, preset="default", seed=20150101, workers=1, sch
         if log_dir is not None:
             log = str(write_build_log(Path(log_dir) / name, vehicle, progress_dir, grid,
                                       surface.metadata))
-        surface.metadata["provenance"] = dict(provenance or {}, code_version=code_version())
+        surface.metadata["provenance"] = dict(provenance or {}, code_version=version)
         save_surface(surface, path, probability_dtype=probability_dtype)
         sha = hashlib.sha256(path.read_bytes()).hexdigest()
         shutil.rmtree(progress_dir, ignore_errors=True)
