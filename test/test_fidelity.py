@@ -162,3 +162,16 @@ def test_published_numbers_are_the_dissertations():
     for p in fidelity.TABLE61_PF:
         mant, exp = f"{p:.2e}".split("e")
         assert f"{mant}×10^{{{int(exp)}}}" in table
+
+
+def test_rail_sides_dynamic_inner_worse_at_speed_outer_worse_standing(report):
+    # figure 6.21 / figure 4.28: with cant deficiency (160 km/h) wind from the inner side is
+    # the worse, with cant excess (standing) the outer side -- on the dynamic limit state,
+    # whose outer side read the leeward wheels (never failed) before model 0.2
+    rep, _ = report
+    it = next(i for i in rep.items if i.key == "rail_sides")
+    n = it.numbers
+    speed = fidelity.V160
+    assert n[f"dynamic inner {speed:g} 20"] > n[f"dynamic outer {speed:g} 20"] > 0.0
+    assert n["dynamic outer 0 30"] > n["dynamic inner 0 30"] > 0.0
+    assert it.summary[2] == "inner worse at 1 of 1 u0 at 160 km/h"

@@ -919,8 +919,10 @@ def item_rail_accel(catalogue, cfg, progress=None):
     return it
 
 
-def item_rail_sides(catalogue, cfg):
+def item_rail_sides(catalogue, cfg, progress=None):
     """Rail on the curve: wind from the inner against the outer side (figure 6.21)."""
+    from cw_ros.surfaces.dynamic import RailGustLimitState, estimate_point
+    from cw_ros.vehicles.rail_vehicle import RailVehicle
     it = Item("rail_sides", "Rail on the curve: wind from the inner and the outer side",
               "figure 6.21; text line 2493 (and the note near table 6.1, line 2505-2510)",
               "R = 2000 m, h_t = 100 mm: wind from the **inner side** (same direction as the "
@@ -942,11 +944,46 @@ def item_rail_sides(catalogue, cfg):
     it.lines.append("")
     it.lines += _md_table(["u0 (m/s)", "P_G inner", "P_G outer", "worse"], rows)
     n_inner = int(sum(r[3] == "inner" for r in rows))
+    # the dynamic limit state, the same lines for both sides (common random numbers); 160
+    # km/h (cant deficiency, a_y = +0.33 m/s^2) and, as a check of the sign, the standing
+    # train (cant excess, a_y = -0.65 m/s^2), where the outer side must be the worse
+    coach = RailVehicle.from_vehicle(catalogue["train"])
+    cases = ((V160, 20.0), (0.0, 30.0)) if cfg.quick else \
+        ((V160, 16.0), (V160, 20.0), (V160, 24.0), (0.0, 26.0), (0.0, 30.0))
+    dyn, n_dyn = [], 0
+    for k, (v0, u0) in enumerate(cases):
+        ps = []
+        for track in ("curve_inner", "curve_outer"):
+            rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 65, k]))
+            ps.append(estimate_point(RailGustLimitState(coach, u0, v0, 0.0, track), rng,
+                                     cfg.dyn_settings)["pf"])
+            if progress is not None:
+                progress(f"  rail {track} v0 {v0 * 3.6:g} km/h, u0 {u0:g}: P_G {ps[-1]:.3g}")
+        worse = "inner" if ps[0] > ps[1] else "outer"
+        expected = "inner" if v0 > 0 else "outer"
+        n_dyn += int(worse == expected and v0 > 0)
+        dyn.append([fmt(v0 * 3.6), fmt(u0), it.num(f"dynamic inner {v0:g} {u0:g}", ps[0]),
+                    it.num(f"dynamic outer {v0:g} {u0:g}", ps[1]), worse])
+    n_fast = sum(1 for v0, _ in cases if v0 > 0)
+    it.lines += ["", "Dynamic limit state (cw_ros.surfaces.limit_state.RailGustLimitState, "
+                 "multibody coach, eq. 5.5), estimate_point with the same lines for both "
+                 "sides; 160 km/h (cant deficiency) and, as a check of the sign, the standing "
+                 "train (cant excess, a_y = -0.65 m/s^2, where the outer side must be the "
+                 "worse):", ""]
+    it.lines += _md_table(["v0 (km/h)", "u0 (m/s)", "P_G inner", "P_G outer", "worse"], dyn)
     it.summary = ("inner worse", f"inner worse at {it.num('inner worse count', n_inner)} of "
                   f"{len(rows)} u0",
-                  "not computed")
+                  f"inner worse at {it.num('dynamic inner worse count', n_dyn)} of {n_fast} "
+                  "u0 at 160 km/h")
     it.why = ("Agrees in direction: with cant deficiency (a_y > 0 at 160 km/h on this curve) "
-              "the inner wheels are already unloaded, so wind pushing outwards adds to it.")
+              "the inner wheels are already unloaded, so wind pushing outwards adds to it; "
+              "standing (cant excess) the outer side is the worse, as figure 4.28 implies. "
+              "Text line 2497 names the sides the other way round (\"when a_y > 0, the wind "
+              "coming from the outer side will increase the unbalanced force\"); the project "
+              "follows figure 4.28, line 2493 and the conclusions (line 2817), which agree "
+              "with each other. The dynamic model before version 0.2 read the leeward wheels "
+              "for wind from the outer side and never failed there; this table is the check "
+              "that would have shown it.")
     return it
 
 
@@ -1178,7 +1215,7 @@ def build_report(quick=False, figures="docs/figures/fidelity", surfaces_dir=None
              ("mass and height", lambda: item_mass_height(catalogue, cfg, progress)),
              ("rail FORM/LS", lambda: item_rail_form_ls(catalogue, cfg, figures, progress)),
              ("rail acceleration", lambda: item_rail_accel(catalogue, cfg, progress)),
-             ("rail sides", lambda: item_rail_sides(catalogue, cfg)),
+             ("rail sides", lambda: item_rail_sides(catalogue, cfg, progress)),
              ("table 6.1", lambda: item_table61(catalogue, cfg, progress)),
              ("Morris", lambda: item_morris(catalogue, cfg, progress))]
     items, timings = [], {}
