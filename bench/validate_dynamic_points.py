@@ -1,7 +1,8 @@
 """Validation of the dynamic surface estimates near the warning levels by crude Monte Carlo.
 
 Run: NUMBA_NUM_THREADS=1 nice -n 10 .venv/bin/python bench/validate_dynamic_points.py \
-         [--classes car van ...] [--columns 1|2] [--cov 0.1] [--max-samples 50000] \
+         [--classes car van ...] [--columns 1|2] [--curves] [--cov 0.1] \
+         [--max-samples 50000] \
          [--out out/validate] [--table] [--replicates N]
      ... validate_dynamic_points.py --check-lines train 160 30 straight 20 300
 
@@ -12,6 +13,7 @@ a rule stated before any result was seen (``COLUMNS``): a typical speed (80 km/h
 160 km/h for the train), the wind perpendicular to the road or track (``alpha_w`` 0), on a wet
 road (the dissertation's warning case, figures 7.11-7.19) or straight track; the second column
 (``--columns 2``) is ``alpha_w`` 30 deg on a dry road (the truck's worst angle, figure 7.14).
+``--curves``: the train on the R = 2000 m curve instead, each side where it is adverse.
 
 From each column the points whose estimate lies in ``BAND`` (1e-3 to 3e-2, the band that sets
 the warning levels) are chosen by a rule too: the one nearest 1e-2 and the one nearest 2e-3
@@ -66,7 +68,12 @@ MC_SEED = 8191             # first entry of the MC seed sequences (the build use
 ROUGHNESS = 0.05           # z0 of the default build (cw_ros.batch.generate)
 # the columns, fixed before any result: (v0 km/h, alpha_w deg, condition) per kind
 COLUMNS = {"road": [(80.0, 0.0, "wet"), (80.0, 30.0, "dry")],
-           "rail": [(160.0, 0.0, "straight"), (160.0, 30.0, "straight")]}
+           "rail": [(160.0, 0.0, "straight"), (160.0, 30.0, "straight")],
+           # --curves (fixed before any result, after the outer side's bug of model 0.1): the
+           # R = 2000 m curve with each side where it is the adverse one, cant deficiency
+           # (160 km/h, a_y = +0.33 m/s^2, wind from the inner side) and cant excess (80 km/h,
+           # a_y = -0.41 m/s^2, wind from the outer side)
+           "rail_curve": [(160.0, 0.0, "curve_inner"), (80.0, 0.0, "curve_outer")]}
 
 
 def column_index(preset, v0_kmh, alpha_deg, condition):
@@ -318,6 +325,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--classes", nargs="+", default=list(CLASSES), choices=CLASSES)
     p.add_argument("--columns", type=int, default=1, choices=(1, 2))
+    p.add_argument("--curves", action="store_true",
+                   help="rail: the curve columns (COLUMNS['rail_curve']) instead of straight")
     p.add_argument("--cov", type=float, default=0.1, help="crude MC target cov (default 0.1)")
     p.add_argument("--max-samples", type=int, default=50_000)
     p.add_argument("--out", type=Path, default=ROOT / "out" / "validate")
@@ -345,7 +354,8 @@ def main(argv=None):
         store["path"] = str(path)
         preset = dynamic.preset_for(vehicle, "default")
         model = _model(vehicle)
-        for col, spec in enumerate(COLUMNS[vehicle.kind][:args.columns]):
+        kind = "rail_curve" if args.curves and vehicle.kind == "rail" else vehicle.kind
+        for col, spec in enumerate(COLUMNS[kind][:args.columns]):
             index = column_index(preset, *spec)
             points, cpu = build_column(vehicle, preset, index, args.out / "columns")
             calls = sum(r["n_calls"] for r in points.values())
