@@ -11,8 +11,15 @@ Variants (the time-series model of the margin; everything else as shipped):
 
 - ``shipped``: the structural model: damped trends ETS(A,Ad,N) of ``ln u0`` and of the
   direction, the policy's reach at each path's direction, the innovations' correlation
-  between the anemometers estimated (``ForecastSettings()``);
-- ``structural-shared``: the same with fully shared innovations (``correlation=1``);
+  between the anemometers estimated (``ForecastSettings()``); ``plain`` is the same
+  (``window_exit=False`` named);
+- ``window``: the same with the rolling mean's window exit (``window_exit=True``,
+  :class:`cw_ros.warning.forecast.DampedTrend`);
+- ``passage``: a storm passage fitted to ``ln u0`` and the direction
+  (``model="passage"``, :mod:`cw_ros.wind.passage`), the policy's reach at each path's
+  direction;
+- ``structural-shared``: the structural model with fully shared innovations
+  (``correlation=1``);
 - ``damped``: one damped trend of the margin ``ln u0 - ln u_reach`` itself
   (``model="damped_trend"``), correlation estimated;
 - ``damped-shared``: the same with shared innovations;
@@ -41,7 +48,10 @@ sys.path.insert(0, str(ROOT))
 SITE = ROOT / "config" / "sites" / "demo_viaduct.yaml"
 ARIMA = {"model": "arima", "correlation": 1.0}
 #: variant -> (settings, options of ARModel.fit)
-VARIANTS = {"shipped": ({}, {}), "structural-shared": ({"correlation": 1.0}, {}),
+VARIANTS = {"shipped": ({}, {}), "plain": ({"window_exit": False}, {}),
+            "window": ({"window_exit": True}, {}),
+            "passage": ({"model": "passage"}, {}),
+            "structural-shared": ({"correlation": 1.0}, {}),
             "damped": ({"model": "damped_trend"}, {}),
             "damped-shared": ({"model": "damped_trend", "correlation": 1.0}, {}),
             "arima": ({"model": "arima"}, {}), "arima-shared": (ARIMA, {}),
@@ -57,8 +67,8 @@ def main(argv=None):
     import numpy as np
 
     from cw_ros.batch.analyze import analyze
-    from cw_ros.batch.forecast import (backtest, forecasts_from_analysis, pit, pit_summary,
-                                       plot_reliability, statistics_of_analysis)
+    from cw_ros.batch.forecast import (backtest, pit, pit_summary, plot_reliability,
+                                       statistics_of_analysis)
     from cw_ros.warning import forecast as model
     from cw_ros.warning.site import load_site, load_site_surfaces
 
@@ -81,11 +91,11 @@ def main(argv=None):
         work = out / f"analysis_{args.variant}_{pathlib.Path(bag).name}"
         result = analyze(bag, site, out=work, plot=False)
         statistics = statistics_of_analysis(work)
-        records.append((forecasts_from_analysis(site, result, statistics, settings=settings,
-                                                surfaces=surfaces), result))
-        for h, v in pit(site, result, statistics, settings=settings,
-                        surfaces=surfaces).items():
+        forecasts = []      # pit() makes the forecasts forecasts_from_analysis() makes
+        for h, v in pit(site, result, statistics, settings=settings, surfaces=surfaces,
+                        forecasts=forecasts).items():
             values.setdefault(h, []).append(v)
+        records.append((forecasts, result))
     values = {h: np.vstack(v) for h, v in values.items()}
     scores = backtest(records, settings.horizons)
     plot_reliability(scores, out / f"reliability_{args.variant}.png")

@@ -385,8 +385,12 @@ def test_forecast_is_calibrated_at_30_min(storm_backtest):
 
 
 # ----------------------------------------------------------------------------- live = offline
+# model structural: the passage model (the default) counts history / window independent
+# errors and needs four (40 min of history), more than this 25-min storm has; what this test
+# checks -- the node's scheduling and inputs against the offline path's -- is the same for
+# every model (each a function of the inputs and the seeded draws)
 LIVE = dict(period=10.0, step=10.0, history=1200.0, min_points=10, n_paths=100,
-            max_horizon=3600.0)
+            max_horizon=3600.0, model="structural")
 
 
 @pytest.mark.ros

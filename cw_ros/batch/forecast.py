@@ -182,7 +182,8 @@ def realised_forecaster(site, surfaces, policy, settings, statistics):
     return realised
 
 
-def pit(site, result, statistics, policy=None, settings=ForecastSettings(), surfaces=None):
+def pit(site, result, statistics, policy=None, settings=ForecastSettings(), surfaces=None,
+        forecasts=None):
     """PIT values of the forecast margin to the next level: ``{horizon: array (n, 2)}``.
 
     Columns: the value at ``T + h`` and the maximum over ``(T, T + h]``; one row per forecast,
@@ -191,6 +192,8 @@ def pit(site, result, statistics, policy=None, settings=ForecastSettings(), surf
 
     The forecasts are made as :func:`forecasts_from_analysis` makes them (same scheduler,
     same draws); the realised margins come from a second forecaster fed with the whole record.
+    ``forecasts``: a list to which the forecasts made are appended (they equal
+    :func:`forecasts_from_analysis`'s, so a caller that wants both computes them once).
     """
     policy = result.policies[0] if policy is None else policy
     if surfaces is None:
@@ -220,7 +223,9 @@ def pit(site, result, statistics, policy=None, settings=ForecastSettings(), surf
             return made
 
     forecaster = Recording(site, surfaces, policy=policy, settings=settings)
-    _feed(ForecastScheduler(forecaster), result, statistics, policy)
+    made = _feed(ForecastScheduler(forecaster), result, statistics, policy)
+    if forecasts is not None:
+        forecasts.extend(made)
     return {h: np.array(v).reshape(-1, 2) for h, v in out.items()}
 
 

@@ -43,6 +43,15 @@ offline):
     anemometer's turbulence independently, and the correlation of ARIMA residuals of the
     10-min means measured on the training storms is -0.06 to 0.31; the first model assumed 1).
 
+  ``model="passage"`` replaces the two damped trends by a storm passage fitted to both
+  (:mod:`cw_ros.wind.passage`: the section 6.1.3 vortex on a straight track, whose direction
+  turns as ``atan((t - t_c) / tau)`` and whose speed is a power of the distance to the
+  centre): a damped trend has no curvature, and through a storm's closest approach it
+  carries the rising speed on and under-forecasts the veer (measured on the training storms,
+  docs/engineer.md, Forecast); the passage has the curvature but is valid only for a vortex
+  passing on a straight track.  ``window_exit=True`` (off by default) adds to the damped
+  trends the rolling mean's window (:class:`DampedTrend`).
+
   ``model="damped_trend"`` is one damped trend of the margin itself, ``model="arima"`` the
   first model, ARIMA(p, 1, 0) of the margin (``dz_t = sum_i a_i dz_{t-i} + e_t``, least
   squares, coefficients and scale from their posterior under the flat prior ``p(a, s^2) ~ 1 /
@@ -89,6 +98,7 @@ from scipy import stats
 
 from cw_ros.messages import CLOSED, NONE
 from cw_ros.warning.policies import Inputs, fold_angle, make_policy
+from cw_ros.wind.passage import StormPassage
 from cw_ros.wind.statistics import QUALITY_STALE, wind_angle
 
 #: Forecast horizons, s: 10, 30 and 60 minutes (issue 12).
@@ -115,7 +125,7 @@ CALIBRATION_EPS = 1e-3
 #: must not run away; a factor of 100 either way is far beyond any level change.
 MARGIN_MIN, MARGIN_MAX = -math.log(100.0), math.log(100.0)
 #: The time-series models of the margin (ForecastSettings.model).
-MODELS = ("structural", "damped_trend", "arima")
+MODELS = ("structural", "passage", "damped_trend", "arima")
 #: Spacing of the directions at which the structural model evaluates the policy's reach
 #: (linear interpolation of ln u_reach between them): 5 degrees, a third of the shipped
 #: surfaces' 15-degree wind-angle step (between which they interpolate themselves).
@@ -140,7 +150,10 @@ class ForecastSettings:
     ``max_horizon``: 3 h of simulated future for the lifting time.  ``correlation``: the
     correlation of the anemometers' innovations; NaN (default): estimated from the fits'
     one-step errors at every forecast (:func:`innovation_correlation`); 1 is the first
-    model's shared innovations.
+    model's shared innovations.  ``window_exit``: the damped trends model the rolling mean's
+    window (:class:`DampedTrend`, ``m`` = the statistics' ``window`` over ``step``, 10 with
+    the defaults); off by default: on the training storms it removed the one-step errors'
+    lag-10 correlation but did not change the scores (docs/engineer.md, Forecast).
     """
 
     period: float = 60.0
@@ -155,6 +168,7 @@ class ForecastSettings:
     seed: int = 0
     calibration: tuple = CALIBRATION
     correlation: float = math.nan
+    window_exit: bool = False
 
     def __post_init__(self):
         for name in ("period", "step", "history", "max_horizon"):
@@ -339,10 +353,23 @@ DAMPED_PHIS = (0.80, 0.85, 0.90, 0.95, 0.98)
 DAMPED_START = 10
 
 
-def _damped_grid():
-    alpha, fraction, phi = np.meshgrid(np.array(DAMPED_ALPHAS), np.array(DAMPED_BETA_FRACTIONS),
-                                       np.array(DAMPED_PHIS), indexing="ij")
-    return alpha.ravel(), (alpha * fraction).ravel(), phi.ravel()
+#: The window-exit shares ``gamma`` of the windowed damped trend (:class:`DampedTrend`, the
+#: part of each one-step error that is the turbulence of the newest period and leaves the
+#: rolling mean with it), with ``alpha + gamma <= 1`` (an error's lasting and passing parts
+#: do not exceed it): 0 (the plain ETS: every error is a change of the weather) to 0.8,
+#: chosen before any backtest with this term.
+DAMPED_EXITS = (0.0, 0.2, 0.4, 0.6, 0.8)
+
+
+def _damped_grid(window_steps=1):
+    """``(alpha, beta, phi, gamma)`` of the grid; ``gamma = 0`` only without a window."""
+    exits = np.array(DAMPED_EXITS if window_steps > 1 else (0.0,))
+    alpha, fraction, phi, gamma = np.meshgrid(
+        np.array(DAMPED_ALPHAS), np.array(DAMPED_BETA_FRACTIONS), np.array(DAMPED_PHIS), exits,
+        indexing="ij")
+    alpha, fraction, phi, gamma = (x.ravel() for x in (alpha, fraction, phi, gamma))
+    keep = alpha + gamma <= 1.0 + 1e-9
+    return alpha[keep], (alpha * fraction)[keep], phi[keep], gamma[keep]
 
 
 class DampedTrend:
@@ -372,44 +399,74 @@ class DampedTrend:
     innovations: the spread holds the weather's randomness, the uncertainty of the smoothing
     parameters and that of the scale.
 
+    **Window exit** (``window_steps = m > 1``: the series is a rolling mean over ``m`` grid
+    steps, the 10-min mean on the 60-s grid, ``m = 10``).  What enters the window with the
+    newest period leaves it ``m`` steps later: a gust in the newest minute raises the 10-min
+    mean for ten minutes, then the mean drops back.  The plain ETS takes every one-step error
+    as a change of the weather, partly lasting (``alpha``); measured on the training storms,
+    its one-step errors of ``ln u0`` and of the direction have autocorrelation -0.21 and -0.20
+    at lag ten and within +-0.06 at lags one to nine (scripts/forecast_residuals.py).  So the
+    windowed model splits each error: a share ``gamma`` is the newest period's own turbulence,
+    held in the mean for the ``m - 1`` steps after its own and then gone, the rest the
+    weather's change as above::
+
+        y_t = l_{t-1} + phi b_{t-1} + gamma (e_{t-1} + ... + e_{t-m+1}) + e_t
+
+    with ``l`` and ``b`` updated as above (an additive decomposition: local level and trend of
+    the weather plus what of the last ``m - 1`` periods' turbulence is still in the window).
+    ``gamma`` has a grid (``DAMPED_EXITS``, ``alpha + gamma <= 1``) and a posterior like the
+    others; ``gamma = 0`` is the plain model, and ``alpha = 0, gamma = 1`` a constant mean
+    under white turbulence.  ``dof = n - 4``.
+
     Assumptions: one-step errors independent and normal with a constant scale over the fit
-    window.  The 10-min mean on a 60-s grid is a moving average, so its one-step errors are
-    correlated at lags up to ten steps (the turbulence of a sample leaves the mean ten minutes
-    after it entered): the model does not follow that structure and carries it as part of the
-    local level's random walk (measured: PIT of the margin, docs/engineer.md, Forecast).
+    window; the window's turbulence enters and leaves with equal weight (a rolling mean with
+    equal weights, eq. 2.5); the log of a mean taken as the mean of the logs of its periods
+    (first order in the turbulence intensity).
     """
 
     name = "damped trend ETS(A,Ad,N)"
 
-    def __init__(self, alpha, beta, phi, level, slope, sse, errors, residuals):
+    def __init__(self, alpha, beta, phi, level, slope, sse, errors, residuals, gamma=None,
+                 recent=None):
         self.alpha, self.beta, self.phi = alpha, beta, phi
+        self.gamma = np.zeros_like(alpha) if gamma is None else gamma
+        # (m - 1, grid): the last m - 1 one-step errors per theta, newest last (0: a gap)
+        self.recent = np.zeros((0, alpha.size)) if recent is None else recent
         self.level, self.slope, self.sse = level, slope, sse
         self.errors = errors
-        self.dof = max(errors - 3, 1)
+        self.dof = max(errors - 3 - (self.recent.shape[0] > 0), 1)
         logp = -0.5 * errors * np.log(np.maximum(sse, 1e-300))
         w = np.exp(logp - logp.max())
         self.weights = w / w.sum()
         self.residuals = residuals        # one-step errors at the most probable theta (NaN: gap)
 
     @classmethod
-    def fit(cls, y, min_points):
-        """Fit to the grid values ``y`` (NaN: gap); None when fewer than ``min_points`` errors."""
+    def fit(cls, y, min_points, window_steps=1):
+        """Fit to the grid values ``y`` (NaN: gap); None when fewer than ``min_points`` errors.
+
+        ``window_steps``: ``m``, the grid steps of the rolling mean that ``y`` is (1: none, the
+        plain ETS; see the window exit above).
+        """
         y = np.asarray(y, dtype=float)
         finite = np.flatnonzero(np.isfinite(y))
         if finite.size < max(min_points, DAMPED_START) + 1 or not math.isfinite(y[-1]):
             return None
-        alpha, beta, phi = _damped_grid()
+        window_steps = max(int(window_steps), 1)
+        alpha, beta, phi, gamma = _damped_grid(window_steps)
         first = finite[:DAMPED_START]
         slope0, level0 = np.polyfit(first - first[0], y[first], 1)
         level = np.full(alpha.size, level0)
         slope = np.full(alpha.size, slope0)
         sse = np.zeros(alpha.size)
         errors = np.full((y.size, alpha.size), np.nan)
+        # the last m - 1 errors (ring buffer; a gap enters 0: nothing known entered)
+        recent = np.zeros((window_steps - 1, alpha.size))
+        held = np.zeros(alpha.size)            # their sum
         count = 0
         for t in range(first[0] + 1, y.size):    # over time; vectorised over theta
             forecast = level + phi * slope
-            if math.isfinite(y[t]):
-                e = y[t] - forecast
+            e = y[t] - (forecast + gamma * held) if math.isfinite(y[t]) else None
+            if e is not None:
                 sse += e * e
                 errors[t] = e
                 count += 1
@@ -418,9 +475,17 @@ class DampedTrend:
             else:
                 level = forecast
                 slope = phi * slope
+            if window_steps > 1:
+                slot = t % (window_steps - 1)
+                new = 0.0 if e is None else e
+                held += new - recent[slot]
+                recent[slot] = new
         if count < min_points:
             return None
-        model = cls(alpha, beta, phi, level, slope, sse, count, None)
+        if window_steps > 1:      # oldest first, newest last
+            order = [(y.size + i) % (window_steps - 1) for i in range(window_steps - 1)]
+            recent = recent[order]
+        model = cls(alpha, beta, phi, level, slope, sse, count, None, gamma, recent)
         model.residuals = errors[:, int(np.argmax(model.weights))]
         return model
 
@@ -435,16 +500,24 @@ class DampedTrend:
         index = np.minimum(np.searchsorted(np.cumsum(self.weights), uniforms[:, 0]),
                            self.weights.size - 1)
         alpha, beta, phi = self.alpha[index], self.beta[index], self.phi[index]
+        gamma = self.gamma[index]
         sigma = np.sqrt(self.sse[index] / stats.chi2.ppf(uniforms[:, 1], self.dof))
         level, slope = self.level[index].copy(), self.slope[index].copy()
+        m1 = self.recent.shape[0]
+        # the window's last m - 1 errors, oldest first: the fit's (history), then the path's
+        window = np.concatenate([self.recent[:, index].T, np.zeros((paths, steps))], axis=1)
+        held = window[:, :m1].sum(axis=1)
         out = np.empty((paths, steps))
         for t in range(steps):               # the recursion is over time; vectorised over paths
             e = sigma * normals[:, t]
             forecast = level + phi * slope
             # bounded: a path far beyond any level change carries no further information
-            y = np.clip(forecast + e, low, high)
+            y = np.clip(forecast + gamma * held + e, low, high)
             level = np.clip(forecast + alpha * e, low, high)
             slope = phi * slope + beta * e
+            if m1:
+                window[:, m1 + t] = e
+                held += e - window[:, t]
             out[:, t] = y
         return out
 
@@ -580,9 +653,14 @@ class WarningForecaster:
             name = f"ARIMA({st.order},1,0) of the margin ln u0 - ln u_reach"
         elif st.model == "damped_trend":
             name = "damped trend ETS(A,Ad,N) of the margin ln u0 - ln u_reach"
+        elif st.model == "passage":
+            name = ("a storm passage fitted to ln u0 and the direction (section 6.1.3 "
+                    "geometry), the policy's reach at each path's direction")
         else:
             name = ("damped trends ETS(A,Ad,N) of ln u0 and of the direction, the policy's "
                     "reach at each path's direction")
+        if st.model in ("structural", "damped_trend") and st.window_exit:
+            name += ", with the rolling mean's window exit"
         rho = (f"innovation correlation between anemometers {min(counts['rho']):.2f}-"
                f"{max(counts['rho']):.2f}" if counts["rho"] else "one anemometer per class")
         model = (f"{name} on {st.step:g} s, "
@@ -603,13 +681,17 @@ class WarningForecaster:
         # (0, 1): the chi-square quantile of exactly 0 would be 0
         uniforms = rng.uniform(1e-12, 1.0, (st.n_paths, 2))
         own = rng.standard_normal((len(self.site.anemometers), st.n_paths, steps))
-        if st.model != "structural":
+        if st.model not in ("structural", "passage"):
             return _Draws(common, own, coefficient_normals, uniforms, None, None, None)
         # the direction's innovations and parameter draws (structural model only)
-        return _Draws(common, own, coefficient_normals, uniforms,
-                      rng.standard_normal((st.n_paths, steps)),
-                      rng.standard_normal((len(self.site.anemometers), st.n_paths, steps)),
-                      rng.uniform(1e-12, 1.0, (st.n_paths, 2)))
+        out = _Draws(common, own, coefficient_normals, uniforms,
+                     rng.standard_normal((st.n_paths, steps)),
+                     rng.standard_normal((len(self.site.anemometers), st.n_paths, steps)),
+                     rng.uniform(1e-12, 1.0, (st.n_paths, 2)))
+        if st.model == "passage":        # the passage's linear parameters (a, c, theta_0)
+            out = dataclasses.replace(out, passage_normals=rng.standard_normal((st.n_paths,
+                                                                                3)))
+        return out
 
     def margin_paths(self, anemometer_id, vehicle_class, target, now, steps=None):
         """The forecast's paths of ``ln u0 - ln reach(>= target)`` at one anemometer.
@@ -642,7 +724,7 @@ class WarningForecaster:
         between classes and targets (the structural model's speed and direction paths and the
         reach at each direction).
         """
-        if self.settings.model != "structural":
+        if self.settings.model not in ("structural", "passage"):
             fits = self._fits([a for a, _ in valid], c, target, k_now, counts)
             return fits, self._simulate(fits, draws, counts)
         if "paths" not in cache:
@@ -674,22 +756,57 @@ class WarningForecaster:
             d = np.array([math.nan if e is None else e[2] for e in entries])
             ok = np.isfinite(d)
             d[ok] = np.unwrap(d[ok])
-            mu = DampedTrend.fit(u, st.min_points) if math.isfinite(u[-1]) else None
+            m = self._window_steps(a.id)
+            if st.model == "passage":
+                window = float(self._latest[a.id].window)
+                x = st.step * np.arange(-n, 1, dtype=float)
+                mu = StormPassage.fit(x, u, d, window, st.min_points)
+            else:
+                mu = DampedTrend.fit(u, st.min_points, m) if math.isfinite(u[-1]) else None
             if mu is None:
                 counts["short"] += 1
                 fits[a.id] = None
                 continue
             counts["fits"] += 1
             fits[a.id] = speed[a.id] = mu
+            if st.model == "passage":
+                continue
             # no direction now (or too few): the policy's reach as it is now (its worst
             # angle when the direction is unknown), held
-            md = DampedTrend.fit(d, st.min_points) if math.isfinite(d[-1]) else None
+            md = DampedTrend.fit(d, st.min_points, m) if math.isfinite(d[-1]) else None
             if md is not None:
                 direction[a.id] = md
+        if st.model == "passage":
+            return fits, self._simulate_passages(speed, draws, counts)
         u_paths = self._simulate_models(speed, draws.common, draws.own, draws.uniforms, counts)
         d_paths = self._simulate_models(direction, draws.direction_common, draws.direction_own,
                                         draws.direction_uniforms, {"rho": []}, bounds=False)
         return fits, {key: (u_paths[key], d_paths.get(key)) for key in u_paths}
+
+    def _simulate_passages(self, models, draws, counts):
+        """``{id: (ln u0 paths, direction paths)}`` of fitted :class:`StormPassage` models.
+
+        The period values' normals are equicorrelated between anemometers as in
+        :meth:`_simulate_models` (the correlation of the speed residuals); each path draws
+        its passage, scales and linear parameters from the seeded draws.
+        """
+        st = self.settings
+        rho = (innovation_correlation([m.residuals for m in models.values()], st.min_points)
+               if math.isnan(st.correlation) else st.correlation)
+        if len(models) > 1:
+            counts["rho"].append(rho)
+        index = {a.id: i for i, a in enumerate(self.site.anemometers)}
+        uniforms = np.column_stack([draws.uniforms, draws.direction_uniforms[:, 1]])
+        out = {}
+        for key, model in models.items():
+            i = index[key]
+            su = math.sqrt(rho) * draws.common + math.sqrt(1.0 - rho) * draws.own[i]
+            sd = (math.sqrt(rho) * draws.direction_common
+                  + math.sqrt(1.0 - rho) * draws.direction_own[i])
+            log_u, direction = model.simulate(su.shape[1], st.step, su, sd, uniforms,
+                                              draws.passage_normals)
+            out[key] = (np.clip(log_u, MARGIN_MIN, MARGIN_MAX), direction)
+        return out
 
     def _reach_at(self, anemometer_id, snapshot, vehicle_class, target, direction, cache):
         """The ln of the policy's reach of ``target`` at the directions ``direction``.
@@ -725,6 +842,13 @@ class WarningForecaster:
         """``ln u0 - ln reach(>= target)`` of grid bin ``k`` as the model sees it (NaN: none)."""
         return _margin(self._series[anemometer_id].bins.get(k), vehicle_class, target)
 
+    def _window_steps(self, anemometer_id):
+        """Grid steps of the rolling mean's window (the latest statistics' ``window``); 1: none."""
+        s = self._latest.get(anemometer_id)
+        if not self.settings.window_exit or s is None or not math.isfinite(float(s.window)):
+            return 1
+        return max(int(round(float(s.window) / self.settings.step)), 1)
+
     def _fit(self, a, c, target, k_now, counts):
         """The fitted model of ``ln u0 - ln reach(>= target)`` at anemometer ``a``.
 
@@ -740,7 +864,7 @@ class WarningForecaster:
         if st.model == "arima":
             model = ARModel.fit(y, st.order, st.min_points)
         else:
-            model = DampedTrend.fit(y, st.min_points)
+            model = DampedTrend.fit(y, st.min_points, self._window_steps(a.id))
         if model is None:
             counts["short"] += 1
             return None
@@ -876,6 +1000,7 @@ class _Draws:
     direction_common: np.ndarray     # the same three for the direction (structural model)
     direction_own: np.ndarray
     direction_uniforms: np.ndarray
+    passage_normals: np.ndarray = None     # (paths, 3): the passage model's linear parameters
 
 
 def innovation_correlation(residuals, min_points):
