@@ -385,12 +385,8 @@ def test_forecast_is_calibrated_at_30_min(storm_backtest):
 
 
 # ----------------------------------------------------------------------------- live = offline
-# model structural: the passage model (the default) counts history / window independent
-# errors and needs four (40 min of history), more than this 25-min storm has; what this test
-# checks -- the node's scheduling and inputs against the offline path's -- is the same for
-# every model (each a function of the inputs and the seeded draws)
 LIVE = dict(period=10.0, step=10.0, history=1200.0, min_points=10, n_paths=100,
-            max_horizon=3600.0, model="structural")
+            max_horizon=3600.0)
 
 
 @pytest.mark.ros
@@ -491,3 +487,36 @@ def test_backtest_command_writes_the_report_and_the_diagram(tmp_path, capsys):
     assert "BSS pers" in printed and "reliability diagram" in printed
     assert (out / "reliability.png").stat().st_size > 10_000
     assert (out / "backtest.txt").read_text().startswith(" horizon")
+
+
+def test_window_exit_fit_equals_the_plain_recursion():
+    """The damped trend with the rolling mean's window exit (m = 10 steps): the one-step
+    errors, final state and SSE at a sample of (alpha, beta, phi, gamma) of the grid equal a
+    plain loop of y_t = l + phi b + gamma (e_{t-1} + ... + e_{t-9}) + e_t (DampedTrend's
+    docstring), with a gap (a NaN enters no error and holds 0 in the window)."""
+    rng = np.random.default_rng(6)
+    y = np.cumsum(0.01 + 0.02 * rng.standard_normal(150))
+    y[70] = math.nan
+    model = DampedTrend.fit(y, 30, window_steps=10)
+    assert model.dof == model.errors - 4
+    line = stats.linregress(np.arange(10), y[:10])
+    for i in rng.choice(model.alpha.size, 25, replace=False):
+        alpha, beta, phi, gamma = (float(v[i]) for v in (model.alpha, model.beta, model.phi,
+                                                         model.gamma))
+        level, slope, sse, window = line.intercept, line.slope, 0.0, [0.0] * 9
+        for value in y[1:]:
+            forecast = level + phi * slope
+            if math.isfinite(value):
+                e = value - forecast - gamma * sum(window)
+                sse += e * e
+                level, slope = forecast + alpha * e, phi * slope + beta * e
+            else:
+                e = 0.0
+                level, slope = forecast, phi * slope
+            window = window[1:] + [e]
+        assert model.level[i] == pytest.approx(level, rel=1e-9, abs=1e-12)
+        assert model.slope[i] == pytest.approx(slope, rel=1e-9, abs=1e-12)
+        assert model.sse[i] == pytest.approx(sse, rel=1e-9)
+        np.testing.assert_allclose(model.recent[:, i], window, rtol=1e-9, atol=1e-12)
+    assert set(np.round(model.gamma, 6)) == {0.0, 0.2, 0.4, 0.6, 0.8}
+    assert np.all(model.alpha + model.gamma <= 1.0 + 1e-9)
