@@ -404,8 +404,10 @@ class DampedTrend:
     newest period leaves it ``m`` steps later: a gust in the newest minute raises the 10-min
     mean for ten minutes, then the mean drops back.  The plain ETS takes every one-step error
     as a change of the weather, partly lasting (``alpha``); measured on the training storms,
-    its one-step errors of ``ln u0`` and of the direction have autocorrelation -0.21 and -0.20
-    at lag ten and within +-0.06 at lags one to nine (scripts/forecast_residuals.py).  So the
+    its one-step errors of ``ln u0`` and of the direction have autocorrelation -0.22 and -0.20
+    at lag ten, -0.06 to +0.07 at lags one to nine (the direction -0.12 at lag two)
+    (scripts/forecast_residuals.py; with the window exit -0.01 and -0.02 at lag ten, the
+    scores unchanged: docs/engineer.md, Forecast).  So the
     windowed model splits each error: a share ``gamma`` is the newest period's own turbulence,
     held in the mean for the ``m - 1`` steps after its own and then gone, the rest the
     weather's change as above::

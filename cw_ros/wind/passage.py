@@ -25,7 +25,8 @@ the speed's and the direction's marginal likelihoods with their scales and linea
 integrated out under flat priors (``SSE^(-(n_eff - p) / 2) |X'X|^(-1/2)``), flat in ``t_c``
 and in ``ln tau``.  (The direction's alone, tried because its geometry is exact and the
 speed's profile is not, left the passage too uncertain: on passages that are what the model
-assumes the forecast's spread was 1.3 times its error at 30 min, against 1.0-1.2 jointly.)
+assumes the forecast's spread was 1.2-1.4 times its error at 10-60 min, against 1.0-1.2
+jointly.)
 The residuals of a 10-min
 mean sampled every ``step`` are a moving average
 over ``m = W / step`` steps (the turbulence of a period stays in the mean for ``m`` steps), so
@@ -46,7 +47,9 @@ inside the radius of maximum wind); turbulence independent between periods of ``
 A wind that is not a passing vortex (a front, a steady gradient) is fitted as a far passage
 (``tau`` large, ``c`` near 0: a steady mean with the turbulence), which the posterior carries.
 Estimate: real storms are neither axisymmetric nor straight-tracked; the model has been
-scored only on ``synth-storm`` records, which follow exactly this geometry (docs/engineer.md).
+scored only on ``synth-storm`` records, which follow exactly this geometry, and is not
+calibrated on them (too wide a spread; docs/engineer.md, Forecast): a candidate, not the
+forecaster's default.
 """
 
 import math
