@@ -377,7 +377,10 @@ def test_forecast_beats_persistence_at_30_min_on_every_storm(storm_backtest):
 # in the band at 10 and 30 min on these storms; at 60 min it is not (bins of p 0.25-0.45).
 # On the six training storms of scripts/calibrate_forecast.py (seeds 11-16) it is not
 # calibrated at any horizon (30 min: p >= 0.55 over-forecast), so this test passing is a
-# property of these four storms, not yet of every storm set (docs/engineer.md, Forecast).
+# property of these four storms, not yet of every storm set (docs/engineer.md, Forecast:
+# the cause diagnosed there -- the damped trend has no curvature through the closest
+# approach -- and the two candidates measured, the window exit and the storm passage model,
+# neither of which calibrates the training storms).
 def test_forecast_is_calibrated_at_30_min(storm_backtest):
     """Every reliability bin with >= 20 forecasts within the Wilson 95 % interval +- 0.1."""
     _, scores, _ = storm_backtest
