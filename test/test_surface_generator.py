@@ -147,3 +147,48 @@ def test_explain_prints_one_points_story_and_plots_it(one_worker, tmp_path):
     assert " m/s, T = " in text            # the design point in physical units
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     shutil.rmtree(bag)
+
+
+def test_the_rail_build_log_holds_the_coachs_histories_and_explain_reads_it(tmp_path):
+    # the train's build writes its log too (it raised for rail before: the log rebuilt road
+    # limit states); the histories are the coach's, with the time and the wind at the train,
+    # and a failing sample's windward wheels (the outer rail, wind from the outer side)
+    # unload by at least the limit of eq. 5.1 in the sliding mean
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from cw_ros.vehicles.rail_vehicle import HISTORY as RAIL_HISTORY
+    from test_surfaces_dynamic import RAIL
+    grid = dict(mean_speed=np.array([24.0, 28.0]), vehicle_speed=np.array([60.0, 80.0]) / 3.6,
+                wind_angle=np.deg2rad([0.0, 15.0]), conditions=("curve_outer",))
+    settings = dynamic.RAIL_PRESETS["ci"]["settings"]
+    surface = dynamic.build_dynamic_surface(RAIL, tmp_path / "train.npz", grid["mean_speed"],
+                                            grid["vehicle_speed"], grid["wind_angle"],
+                                            grid["conditions"], settings, seed=5)
+    bag = write_build_log(tmp_path / "log", RAIL, tmp_path / "train.npz.progress",
+                          dict(grid, settings=None), surface.metadata)
+    channels = ["t", "u"] + list(RAIL_HISTORY)
+    histories = []
+    with open(next(bag.glob("*.mcap")), "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages(topics=[HISTORIES_TOPIC]):
+            histories.append(msg)
+    assert histories and histories[0].kind == "design_point"
+    static = 0.5 * RAIL.parameters["mass"] * 9.80665
+    for h in histories:
+        assert list(h.channels) == channels and h.g <= 0.0
+        values = np.asarray(h.values).reshape(len(channels), h.n_steps)
+        t, u = values[0], values[1]
+        assert np.all(np.diff(t) > 0) and t[-1] > 8.0
+        assert u.max() == pytest.approx(h.u0 + h.x[0], rel=2e-2)   # u0 + A of the 1-cos
+        q_out = values[channels.index("q_out")]
+        window = int(round(2.0 / 0.02))                           # the 2-s sliding mean
+        sliding = np.convolve(q_out, np.ones(window) / window, mode="valid")
+        assert 1.0 - sliding.min() / static >= 0.85                 # dQ/Q >= 0.9 in the kernel
+    png = tmp_path / "rail.png"
+    out = subprocess.run([sys.executable, "-m", "cw_ros.commands", "surfaces", "explain",
+                          str(bag), "--u0", "28", "--v0", "80", "--plot", str(png)],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "train: grid point u0 28 m/s, v0 80 km/h, alpha_w 0 deg, curve_outer" in out.stdout
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

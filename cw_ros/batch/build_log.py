@@ -39,6 +39,7 @@ POINT_TYPE = "cw_msgs/msg/SurfaceBuildPoint"
 HISTORY_TYPE = "cw_msgs/msg/SurfaceBuildHistory"
 FAILING = 2            # failing samples whose histories are logged, beside the design point
 RECORD_EVERY = 10      # kernel steps (2 ms) between recorded history rows: 0.02 s
+RAIL_RECORD_EVERY = 8  # rail kernel steps (2.5 ms): 0.02 s
 LOG_EPOCH = 1_420_070_400  # 2015-01-01T00:00:00Z, s: the log time of grid point 0
 
 
@@ -65,18 +66,26 @@ def write_build_log(folder, vehicle, progress_dir, grid, metadata):
     metadata : dict
         The surface's metadata (confidence level, roughness length).
     """
-    from cw_ros.surfaces.limit_state import GustLimitState
-    from cw_ros.vehicles import car_trailer, road_vehicle
+    from cw_ros.surfaces import dynamic
+    from cw_ros.vehicles import car_trailer, rail_vehicle, road_vehicle
     from cw_ros.vehicles.ranking import load_model
-    from cw_ros.vehicles.road_vehicle import FRICTION
 
     folder = Path(folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
-    model = load_model(vehicle)
-    channels = list(car_trailer.HISTORY if isinstance(model, car_trailer.CarTrailer)
-                    else road_vehicle.HISTORY)
+    if vehicle.kind == "rail":
+        model = rail_vehicle.RailVehicle.from_vehicle(vehicle)
+        channels = ["t", "u"] + list(rail_vehicle.HISTORY)
+    else:
+        model = load_model(vehicle)
+        channels = list(car_trailer.HISTORY if isinstance(model, car_trailer.CarTrailer)
+                        else road_vehicle.HISTORY)
     u0s, v0s, alphas = grid["mean_speed"], grid["vehicle_speed"], grid["wind_angle"]
     conditions = grid["conditions"]
+    # the build's own limit states: its settings (acceleration, turbulence, site gust
+    # amplitudes) as recorded in the metadata, so a history is the one the estimate saw
+    settings = dynamic.Settings(**metadata["samples"]["settings"])
+    roughness = metadata["roughness_length"]
+    amplitudes, _ = dynamic.site_amplitudes(settings, vehicle.vehicle_class, u0s, roughness)
     with BagWriter(folder, overwrite=True) as bag:
         bag.add_topic(POINTS_TOPIC, POINT_TYPE, qos())
         bag.add_topic(HISTORIES_TOPIC, HISTORY_TYPE, qos())
@@ -89,8 +98,9 @@ def write_build_log(folder, vehicle, progress_dir, grid, metadata):
                         rec = json.loads(column.read_text())["points"][str(iu)]
                         where = dict(vehicle_class=vehicle.vehicle_class, u0=float(u0),
                                      v0=float(v0), wind_angle=float(alpha), condition=cond)
-                        ls = GustLimitState(model, u0, v0, alpha, FRICTION[cond],
-                                            metadata["roughness_length"])
+                        ls = dynamic.make_limit_state(vehicle.kind, model, u0, v0, alpha,
+                                                      cond, roughness, settings,
+                                                      amplitudes[iu])
                         point, stories = _point(ls, rec, where, metadata, channels)
                         t = (LOG_EPOCH + k) * 1_000_000_000
                         bag.write(POINTS_TOPIC, POINT_TYPE, t, dict(point, header=_header(
@@ -118,7 +128,7 @@ def _point(ls, rec, where, metadata, channels):
         chosen = [("design_point", best)] + [("failing_sample", int(i))
                                              for i in failing[:FAILING] if i != best]
         rows = np.array([x[i] for _, i in chosen])
-        _, hist = ls.simulate(rows, record_every=RECORD_EVERY)
+        hist = _histories(ls, rows)
         for (kind, i), h in zip(chosen, hist):
             n = _steps(h)
             stories.append({"kind": kind, "x": _f64(x[i]), "g": float(g[i]),
@@ -133,6 +143,23 @@ def _point(ls, rec, where, metadata, channels):
                  n_samples=int(g.size), samples=_f64(x.reshape(-1)), g=_f64(g),
                  design_point=_f64(design), design_beta=beta)
     return point, stories
+
+
+def _histories(ls, rows):
+    """Recorded histories (n, n_rec, channels) of ``rows``, road or rail.
+
+    Rail: the coach's ``rail_vehicle.HISTORY`` behind the time and the wind at the train
+    (the kernel records neither), every ``RAIL_RECORD_EVERY`` steps of 2.5 ms.
+    """
+    from cw_ros.surfaces.limit_state import RailGustLimitState
+    if isinstance(ls, RailGustLimitState):
+        result = ls.simulate(rows, record_every=RAIL_RECORD_EVERY)
+        h = result.history
+        t = np.arange(h.shape[1]) * result.record_dt
+        wind = np.stack([np.interp(t, ls.t, w) for w in ls.winds(rows)])
+        return np.concatenate([np.broadcast_to(t, h.shape[:2])[..., None], wind[..., None], h],
+                              axis=2)
+    return ls.simulate(rows, record_every=RECORD_EVERY)[1]
 
 
 def _f64(values):

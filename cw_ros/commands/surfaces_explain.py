@@ -17,7 +17,9 @@ import numpy as np
 UNITS = {"A": "m/s", "T": "s"}
 PANELS = (("u", "wind u (m/s)"), ("side_force", "side force (N)"),
           ("trailer_side_force", "trailer side force (N)"), ("y", "lateral offset y (m)"),
-          ("psi", "yaw psi (rad)"), ("steer", "steering (rad)"), ("fz_", "wheel loads (N)"))
+          ("psi", "yaw psi (rad)"), ("steer", "steering (rad)"), ("fz_", "wheel loads (N)"),
+          ("y_c", "coach body lateral y_c (m)"), ("phi_c", "coach body roll phi_c (rad)"),
+          ("q_", "wheel loads per side (N)"))
 
 
 def register(sub):
