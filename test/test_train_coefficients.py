@@ -44,7 +44,8 @@ def test_shipped_train_surface_is_built_with_the_converted_moment():
     from cw_ros.surfaces import load_surface
     from cw_ros.surfaces.build import build_quasi_static_surface
 
-    shipped = load_surface(default_vehicle_directory().parent / "surfaces" / "train.npz")
+    shipped = load_surface(default_vehicle_directory().parent / "surfaces" / "quasi_static"
+                           / "train.npz")
     meta = shipped.metadata
     assert meta["parameters"]["coefficients"]["lee_rail_lever"] == 0.75
     iu, iv, ia = [8, 11], [12, 16], [4, 6]

@@ -30,11 +30,13 @@ anemometers:
     height: 5.0               # ultrasonic anemometer, 4 Hz, on a catenary mast
     roughness_length: 0.05    # long grass and reeds, table 2.1
 
-# Line speed, km/h; the shipped train surface covers 0-130 km/h.
+# Line speed, km/h; the shipped train surface (by simulation, docs/engineer.md) covers
+# 0-300 km/h; its quasi-static predecessor is ../surfaces/quasi_static/train.npz.
 classes:
   train: {reference_speed_kmh: 120.0, surface: ../surfaces/train.npz}
 
-# Track cases of the train surface; there is one, straight track.
+# Track cases of the train surface: straight, curve_inner, curve_outer (R = 2000 m, 100 mm
+# cant, wind from the inner or the outer side); this section is straight.
 road_conditions: [straight]
 road_condition: straight
 

@@ -40,6 +40,13 @@ def _positive_float(text):
     return value
 
 
+def _nonnegative_float(text):
+    value = float(text)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ValueError(f"must be finite and >= 0, got {text!r}")
+    return value
+
+
 def register(subparsers):
     """Add the ``surfaces`` group to the ``crosswind`` parser."""
     parser = subparsers.add_parser("surfaces", help="build or inspect P_G surfaces")
@@ -149,7 +156,7 @@ def _register_tables(sub):
                    help="surface files (default: the shipped config/surfaces/*.npz)")
     c.add_argument("--probabilities", type=_probability, nargs="+", default=None,
                    help="P_G levels (default 1e-3 5e-3 1e-2 2e-2)")
-    c.add_argument("--vehicle-speeds-kmh", type=_positive_float, nargs="+", default=None,
+    c.add_argument("--vehicle-speeds-kmh", type=_nonnegative_float, nargs="+", default=None,
                    help="default 30 60 80 100 (and 120 160 200 for rail)")
     c.add_argument("--wind-angle-deg", type=float, default=0.0)
     c.add_argument("--conditions", nargs="+", default=None, help="default: all of each file")
