@@ -90,3 +90,32 @@ def test_pit_of_a_correctly_specified_passage_is_flat():
         for j in (0, 1):
             hist = np.histogram(v[:, j], bins=5, range=(0.0, 1.0))[0] / len(v)
             assert np.all(np.abs(hist - 0.2) <= 0.1), (h, j, hist)
+
+
+@pytest.mark.parametrize("k_now, rises", [(35, True), (85, False)])
+def test_the_passage_forecaster_sees_a_storm_coming_and_going(k_now, rises):
+    """``model="passage"`` through the forecaster: the storm of the fit test above, scaled by
+    0.45 so that its mean (both anemometers, 1 % noise) crosses the wyoming scheme's 13.4 m/s
+    at t = 3000 s.  At t = 2100 s (11.9 m/s, rising) the rise within 30 min is what happens:
+    forecast above 0.8; at t = 5100 s (11.9 m/s again, falling) nothing rises: below 0.05."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_forecast import _wyoming_forecaster, snapshot
+
+    from cw_ros.warning.forecast import ForecastSettings
+    t = np.arange(0.0, 4 * 3600.0, 60.0)
+    u, direction = fixed_site_history(t, (0.0, 0.0), (-20.0 * 3600.0, 40e3), (20.0, 0.0))
+    u = 0.45 * u
+    assert (np.max(u[k_now + 1:k_now + 31]) > 13.4) == rises and u[k_now] < 13.4
+    f = _wyoming_forecaster(ForecastSettings(model="passage", n_paths=2000, seed=4))
+    rng = np.random.default_rng(2)
+    for k in range(k_now + 1):
+        m = u[k] * math.exp(0.01 * rng.standard_normal())
+        for a in ("pier4_mast", "abutment_west"):
+            f.add_statistics(a, snapshot(t[k], m, direction=float(direction[k])))
+    for c in f.site.class_names:
+        f.set_level(c, 0)
+    forecast = f.forecast(t[k_now])
+    p30 = forecast.classes[0].rise_probability[forecast.horizons.index(1800.0)]
+    assert (p30 > 0.8) if rises else (p30 < 0.05), p30
