@@ -1206,7 +1206,7 @@ def build_report(quick=False, figures="docs/figures/fidelity", surfaces_dir=None
     cfg = _config(quick, seed)
     figures = Path(figures)
     figures.mkdir(parents=True, exist_ok=True)
-    surfaces, folder = _surfaces(surfaces_dir)
+    surfaces, source = _surfaces(surfaces_dir)
     catalogue = load_catalogue(default_vehicle_directory(), ORDER_CLASSES + ("train",))
     steps = [("car", lambda: item_car(surfaces, catalogue, cfg, progress)),
              ("trailer", lambda: item_trailer(surfaces, catalogue, cfg, progress)),
@@ -1232,15 +1232,15 @@ def build_report(quick=False, figures="docs/figures/fidelity", surfaces_dir=None
                                                                              120)]), path)
         items[0].figures.append(path)
     seconds = time.perf_counter() - t0
-    md = _markdown(items, cfg, folder, seconds, timings, out, figures)
+    md = _markdown(items, cfg, source, seconds, timings, out, figures)
     if out is not None:
         write_text_atomic(out, md)
     return Report(items, md, seconds, quick)
 
 
-def _markdown(items, cfg, folder, seconds, timings, out, figures):
+def _markdown(items, cfg, source, seconds, timings, out, figures):
     base = Path(out).parent if out is not None else Path(".")
-    folder, moved = folder
+    folder, moved = source
     where = f"`{_rel(folder, base)}`" + (
         f" ({', '.join(moved)}: `{_rel(folder / 'quasi_static', base)}`, the shipped default "
         "there being the dynamic model)" if moved else "")

@@ -785,6 +785,19 @@ class WarningForecaster:
                                         draws.direction_uniforms, {"rho": []}, bounds=False)
         return fits, {key: (u_paths[key], d_paths.get(key)) for key in u_paths}
 
+    def _correlation(self, models, counts):
+        """``(rho, index)``: the innovations' correlation and each anemometer's draw row.
+
+        ``rho`` is estimated unless the settings set it, and recorded in ``counts`` where
+        there are several anemometers.
+        """
+        st = self.settings
+        rho = (innovation_correlation([m.residuals for m in models.values()], st.min_points)
+               if math.isnan(st.correlation) else st.correlation)
+        if len(models) > 1:
+            counts["rho"].append(rho)
+        return rho, {a.id: i for i, a in enumerate(self.site.anemometers)}
+
     def _simulate_passages(self, models, draws, counts):
         """``{id: (ln u0 paths, direction paths)}`` of fitted :class:`StormPassage` models.
 
@@ -793,11 +806,7 @@ class WarningForecaster:
         its passage, scales and linear parameters from the seeded draws.
         """
         st = self.settings
-        rho = (innovation_correlation([m.residuals for m in models.values()], st.min_points)
-               if math.isnan(st.correlation) else st.correlation)
-        if len(models) > 1:
-            counts["rho"].append(rho)
-        index = {a.id: i for i, a in enumerate(self.site.anemometers)}
+        rho, index = self._correlation(models, counts)
         uniforms = np.column_stack([draws.uniforms, draws.direction_uniforms[:, 1]])
         out = {}
         for key, model in models.items():
@@ -893,12 +902,7 @@ class WarningForecaster:
     def _simulate_models(self, models, common, own, uniforms, counts, coefficients=None,
                          bounds=True):
         """Paths of ``{anemometer id: model}`` with equicorrelated innovations (above)."""
-        st = self.settings
-        rho = (innovation_correlation([m.residuals for m in models.values()], st.min_points)
-               if math.isnan(st.correlation) else st.correlation)
-        if len(models) > 1:
-            counts["rho"].append(rho)
-        index = {a.id: i for i, a in enumerate(self.site.anemometers)}
+        rho, index = self._correlation(models, counts)
         low, high = (MARGIN_MIN, MARGIN_MAX) if bounds else (-math.inf, math.inf)
         out = {}
         for key, model in models.items():
