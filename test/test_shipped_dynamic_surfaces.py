@@ -29,7 +29,7 @@ def _dynamic_files():
 def test_the_shipped_train_surface_is_dynamic_with_its_quasi_static_one_beside_it():
     s = load_surface(SHIPPED / "train.npz")
     meta = s.metadata
-    assert meta["model"] == "dynamic" and meta["model_version"] == dynamic.MODEL_VERSION
+    assert meta["model"] == "dynamic" and meta["model_version"] == dynamic.model_version("rail")
     assert s.conditions == ("straight", "curve_inner", "curve_outer")
     assert meta["preset"] == "default" and meta["seed"] == 20150101
     assert meta["provenance"]["command"].startswith("crosswind surfaces build --model dynamic")

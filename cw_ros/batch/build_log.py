@@ -17,7 +17,7 @@ standard normal space (the most likely failure seen): line sampling never evalua
 design point, and FORM is not run per point (``cw_ros.surfaces.dynamic``, step 1).  Its
 histories are simulated again here from its inputs (the limit state of a sample does not
 depend on the batch it is evaluated in, ``GustLimitState``), at the kernels' step
-``record_every`` = ``RECORD_EVERY`` (every 0.02 s).  Points estimated by the monotone bound
+rows every ``RECORD_DT`` = 0.02 s.  Points estimated by the monotone bound
 have no samples and no histories (so have the points between two screened at P_G = 1,
 ``dynamic.SATURATED``).  The log time of the messages of grid point number ``k``
 (in the order u0, v0, alpha_w, condition) is ``k`` s after ``LOG_EPOCH``, so the log is the
@@ -38,7 +38,7 @@ HISTORIES_TOPIC = "/surface_build/histories"
 POINT_TYPE = "cw_msgs/msg/SurfaceBuildPoint"
 HISTORY_TYPE = "cw_msgs/msg/SurfaceBuildHistory"
 FAILING = 2            # failing samples whose histories are logged, beside the design point
-RECORD_EVERY = 10      # kernel steps (2 ms) between recorded history rows: 0.02 s
+RECORD_DT = 0.02       # s between recorded history rows (road: every RECORD_DT / ls.dt steps)
 RAIL_RECORD_EVERY = 8  # rail kernel steps (2.5 ms): 0.02 s
 LOG_EPOCH = 1_420_070_400  # 2015-01-01T00:00:00Z, s: the log time of grid point 0
 
@@ -159,7 +159,8 @@ def _histories(ls, rows):
         wind = np.stack([np.interp(t, ls.t, w) for w in ls.winds(rows)])
         return np.concatenate([np.broadcast_to(t, h.shape[:2])[..., None], wind[..., None], h],
                               axis=2)
-    return ls.simulate(rows, record_every=RECORD_EVERY)[1]
+    # the road step is 2 ms / k (road_vehicle.integration_step), so this is a whole number
+    return ls.simulate(rows, record_every=max(1, round(RECORD_DT / ls.dt)))[1]
 
 
 def _f64(values):

@@ -115,13 +115,18 @@ from cw_ros.reliability.form import form
 from cw_ros.reliability.line_sampling import line_sampling
 from cw_ros.reliability.result import generalised_beta
 from cw_ros.reliability.subset_simulation import subset_simulation
-from cw_ros.surfaces.limit_state import RAIL_TRACKS, GustLimitState, RailGustLimitState
+from cw_ros.surfaces.limit_state import (RAIL_TRACKS, V_MIN, GustLimitState,
+                                         RailGustLimitState)
 from cw_ros.surfaces.recording import SampleRecorder
 from cw_ros.surfaces.scheduling import run_columns
 from cw_ros.vehicles.road_vehicle import FRICTION
 
-MODEL_VERSION = "0.2"   # 0.2: rail wind from the outer side loads its own side (0.1 read the
-                        # leeward wheels there); subset simulation stops at the floor
+# per kind, so that a change of one kernel does not retire the other's surfaces.  Rail 0.2:
+# wind from the outer side loads its own side (0.1 read the leeward wheels there); subset
+# simulation stops at the floor.  Road 0.3: the integration step by the rule of
+# cw_ros.vehicles.integration_step (0.2 ran 2 ms at every speed, unstable with the driver below
+# about 40 km/h) and the braked standing vehicle at v0 = 0 (0.2: driving at 1 m/s).
+MODEL_VERSIONS = {"road": "0.3", "rail": "0.2"}
 HANDOVER_FRACTION = 0.3   # lines with several crossings above which subset simulation takes over
 SKIP_BELOW = 1e-10        # P_G below which smaller u0 are bounded by monotonicity (module notes)
 PROBABILITY_FLOOR = 1e-12
@@ -239,12 +244,26 @@ RAIL_PRESETS = {
 }
 
 
+def model_version(kind):
+    """The dynamic model's version for a vehicle kind (``MODEL_VERSIONS``)."""
+    return MODEL_VERSIONS[kind]
+
+
 def preset_for(vehicle, name):
-    """The grid and settings of preset ``name`` for a catalogue vehicle (road or rail)."""
+    """The grid and settings of preset ``name`` for a catalogue vehicle (road or rail).
+
+    A car with a trailer has no standing model (``GustLimitState``): its grid starts at the
+    preset's first speed of at least ``V_MIN``, and the surface's out-of-grid rule (the
+    maximum over the v0 axis) covers the slower speeds.
+    """
     presets = RAIL_PRESETS if vehicle.kind == "rail" else PRESETS
     if name not in presets:
         raise ValueError(f"unknown preset {name!r}; known: {', '.join(presets)}")
-    return presets[name]
+    preset = presets[name]
+    if vehicle.kind == "road" and vehicle.exposed_unit == "trailer":
+        v0 = preset["vehicle_speed"]
+        preset = dict(preset, vehicle_speed=v0[v0 >= V_MIN])
+    return preset
 
 
 def make_limit_state(kind, model, u0, v0, alpha, condition, roughness_length, settings,
@@ -684,7 +703,7 @@ def job_key(job):
      roughness_length) = job[:10]
     return json.dumps([vehicle_class, list(map(float, mean_speed)), float(v0), float(alpha),
                        condition, list(index), int(seed), settings, float(roughness_length),
-                       MODEL_VERSION, Path(vehicle_path).read_text()], sort_keys=True)
+                       MODEL_VERSIONS, Path(vehicle_path).read_text()], sort_keys=True)
 
 
 def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_angle,
@@ -778,7 +797,7 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
     p_m, up_m, report = enforce_monotone(p, up)
     metadata = {
         "model": "dynamic",
-        "model_version": MODEL_VERSION,
+        "model_version": model_version(vehicle.kind),
         "method": "per grid point: line sampling along the direction of Settings.direction "
                   "with a second-crossing check, subset simulation on hand-over, a screen on "
                   "the check grid where every line fails (P_G = 1), a column's run of P_G = 1 "
@@ -811,6 +830,13 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
         "above_range_probability": 1.0,
         "probability_floor": PROBABILITY_FLOOR,
         "vehicle_speed_floor": 0.0 if rail else 1.0,
+        **({} if rail else {
+            "standing": "v0 below the floor: the braked standing vehicle (road_vehicle, "
+                        "Standing vehicle: held by its tyres until an axle slides, no "
+                        "driver); none for the car with trailer",
+            "integration_step": "RK4, road_vehicle.integration_step at each point's slowest "
+                                "speed (cw_ros.vehicles.integration_step: 2 ms where stable, "
+                                "2 ms / k below)"}),
         "units": {"mean_speed": "m/s", "vehicle_speed": "m/s", "wind_angle": "rad",
                   "reference_height": "m", "roughness_length": "m"},
         "out_of_grid": "u0 above: above_range_probability; u0 below: value at the smallest u0;"

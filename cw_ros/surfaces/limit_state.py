@@ -49,9 +49,19 @@ coefficients stay nominal), with the PID driver of section 4.1.4, at constant sp
 ``acceleration``, accelerating or braking from the gust's onset (as the rail limit state,
 section 6.1.1; ``road_vehicle``, *Acceleration and braking*).
 
+Standing vehicles (issue 10): a grid speed below ``V_MIN`` (the ``v0 = 0`` column: traffic
+stopped in a queue on the crossing) is the braked standing vehicle of ``road_vehicle``
+(*Standing vehicle*: held by its tyres until an axle slides; no driver).  Not for the car with
+a trailer (its kernel has no standing form yet: ``ValueError``), and not with ``acceleration``
+(a vehicle accelerating from standing drives: it is evaluated from ``V_MIN`` with its driver).
+
+Integration step: ``road_vehicle.integration_step`` at the record's slowest speed (the rule of
+``cw_ros.vehicles.integration_step``; 2 ms wherever that is stable, shorter below about
+40 km/h with the driver on), resolved once per limit state and recorded as ``dt``.
+
 Assumptions and validity: straight flat road (no road irregularity), ``v0`` constant or
 ``v0 + a_c (t - GUST_START)`` (the kernels need ``v0 >= 1 m/s``; grid speeds below are
-evaluated at ``V_MIN``, and a braking vehicle is held there), ``alpha_w`` in
+evaluated at ``V_MIN``, standing as above, and a braking vehicle is held there), ``alpha_w`` in
 ``[-pi/2, pi/2]``, wind from the right (the other side is the mirror image).  ``T_CAP`` (estimate):
 the 1-cos gust's rise then lasts 4 s, long against the roll and yaw time constants (below 1 s)
 and the driver's (1-2 s), so its peak loads are quasi-static; what a longer gust adds (longer
@@ -68,6 +78,7 @@ from cw_ros.reliability.variables import (
     StochasticModel, gust_duration_given_amplitude, half_normal, normal,
 )
 from cw_ros.vehicles import car_trailer, road_vehicle
+from cw_ros.vehicles.driver import PIDDriver
 from cw_ros.vehicles.failure_modes import LATERAL_LIMIT, YAW_LIMIT, road_performance
 from cw_ros.wind.profile import turbulence_std
 from cw_ros.wind.spectra import (
@@ -210,6 +221,10 @@ class GustLimitState:
         from it (eq. 3.6 with its origin at the onset, an estimate, as
         :class:`RailGustLimitState`), held at 1 or 70 m/s (``road_vehicle.speed_history``);
         with ``turbulence`` the path in the frozen field follows ``v(t)``.
+
+    Attributes set here: ``speed`` (the kernels' ``v0``: 0 standing), ``standing``,
+    ``driver`` (off for a standing vehicle, module notes), ``dt`` (the integration step,
+    module notes).
     """
 
     def __init__(self, model, u0, v0, alpha_w, friction, roughness_length=0.05,
@@ -245,6 +260,21 @@ class GustLimitState:
                       if self.acceleration != 0.0 else self.speed)
         self.variables = _variables(self, amplitude, COEFFICIENT_NAMES, turbulence,
                                     path_speed, roughness_length)
+        self.standing = self.v0 < V_MIN and self.acceleration == 0.0
+        if self.standing and self.is_trailer:
+            raise ValueError(f"v0: {self.v0!r} m/s is standing, and the car with trailer has "
+                             f"no standing model (its lowest speed is {V_MIN:g} m/s)")
+        if self.standing:     # (the frozen-turbulence path above stays at V_MIN: nearly a
+            self.speed = 0.0  # point's own record, 14 m in all)
+        self.driver = PIDDriver(enabled=not self.standing)
+        kernel = car_trailer if self.is_trailer else road_vehicle
+        slowest = road_vehicle.slowest_speed(self.speed, self.acceleration, GUST_START,
+                                             self.t[-1])
+        self.dt = (road_vehicle.integration_step(model, 0.0, self.friction, self.alpha_w,
+                                                 self.driver, standing=True)
+                   if self.standing else
+                   kernel.integration_step(model, slowest, self.friction, self.alpha_w,
+                                           self.driver))
         self.n_calls = 0
 
     def factors(self, x):
@@ -287,6 +317,9 @@ class GustLimitState:
             extra.update(acceleration=self.acceleration, onset=GUST_START)
         if fast:
             extra.update(durations=self.durations(x), stop=(0.0, LATERAL_LIMIT, YAW_LIMIT))
+        extra.update(driver=self.driver, dt=self.dt)
+        if self.standing:
+            extra.update(standing=True)
         if self.is_trailer:
             return car_trailer.simulate(self.model, self.speed, self.friction, self.alpha_w,
                                         winds, DT_IN, self.t[-1], trailer_factors=f,

@@ -18,7 +18,7 @@ it to the progress folder atomically, exactly as a local worker would (so on a c
 column's progress reaches the folder when the column is finished: an interrupted Dask build
 resumes from its last finished columns, a local one from its last finished points).  The
 workers need
-``cw_ros`` importable (the same version: the progress key includes ``MODEL_VERSION`` and the
+``cw_ros`` importable (the same version: the progress key includes ``MODEL_VERSIONS`` and the
 vehicle file) and, like any Dask deployment, they exchange the tasks' arguments and results
 with the client by Dask's own serialisation (cloudpickle over its comms) -- these are plain
 tuples, lists, dicts and strings here, and nothing the project reads from a file is pickled.

@@ -69,7 +69,8 @@ from cw_ros.vehicles.failure_modes import axle_roll_stiffness
 from cw_ros.vehicles.road_vehicle import (AIR_DENSITY, GRAVITY, OFFSET_VALID, ROLL_VALID,
                                           YAW_VALID, _check_case, _fold, _interp, _side_form,
                                           _speed_at, check_acceleration, check_wind_batch,
-                                          sample_steps)
+                                          sample_steps, slowest_speed)
+from cw_ros.vehicles.integration_step import stable_step
 from cw_ros.vehicles.tyres import dugoff_lateral
 
 N_STATES = 13
@@ -507,17 +508,44 @@ def _simulate_batch(params, gains, winds, dt_in, dt, n_steps, stop, record_every
                       hist[s], perf[s])
 
 
-DEFAULT_STEP = 2e-3   # s; test_car_trailer's convergence test
+DEFAULT_STEP = 2e-3   # s; test_car_trailer's convergence test; the cap of integration_step
+
+
+def rest_rhs(vehicle, speed, friction, alpha_w, driver=None, air_density=AIR_DENSITY):
+    """The kernel's own right-hand side ``f(x)`` at ``t = 0`` with no wind (for its Jacobian)."""
+    driver = PIDDriver() if driver is None else driver
+    p = vehicle.as_array(speed, friction, alpha_w, air_density=air_density)
+    gains = driver.as_array()
+    wind = np.zeros(2)
+    dx, fz_c, fz_t, rec, work = (np.empty(N_STATES), np.empty(4), np.empty(4), np.empty(7),
+                                 np.empty(20))
+    a, b = np.empty((10, 10)), np.empty(10)
+
+    def rhs(x):
+        _rhs(0.0, np.ascontiguousarray(x), p, gains, wind, 1.0, dx, fz_c, fz_t, rec, work, a, b)
+        return dx.copy()
+    return rhs
+
+
+def integration_step(vehicle, speed, friction, alpha_w, driver=None, air_density=AIR_DENSITY,
+                     dt_max=DEFAULT_STEP):
+    """The RK4 step in s by the rule of ``cw_ros.vehicles.integration_step``.
+
+    As ``road_vehicle.integration_step``: the kernel's right-hand side linearised at rest.
+    """
+    rhs = rest_rhs(vehicle, speed, friction, alpha_w, driver, air_density)
+    return stable_step(rhs, N_STATES, dt_max)
 
 
 def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=None,
-             car_factors=None, trailer_factors=None, dt=DEFAULT_STEP, record_every=0,
+             car_factors=None, trailer_factors=None, dt=None, record_every=0,
              air_density=AIR_DENSITY, durations=None, stop=None, acceleration=0.0, onset=0.0):
     """Integrate a batch of samples in parallel (numba, fixed-step RK4).
 
     Parameters as ``road_vehicle.simulate`` (no road irregularity: the reduced vertical
     model has no unsprung masses; ``acceleration`` and ``onset`` likewise, module notes);
-    factors per sample for car and trailer, shape (n, 6).
+    factors per sample for car and trailer, shape (n, 6); ``dt`` default
+    ``integration_step`` at the record's slowest speed.
 
     Returns
     -------
@@ -530,6 +558,10 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     """
     if driver is None:
         driver = PIDDriver()
+    if dt is None:
+        check_acceleration(acceleration, onset)
+        dt = integration_step(vehicle, slowest_speed(speed, acceleration, onset, duration),
+                              friction, alpha_w, driver, air_density)
     winds = check_wind_batch(winds, dt_in, duration, dt, 0.005)
     n = winds.shape[0]
     cf = np.ones((n, 6)) if car_factors is None else np.asarray(car_factors, dtype=float)

@@ -64,6 +64,31 @@ dissertation's road runs, section 7.3: "no braking"); its course error ``psi + a
 uses ``V(t)``.  ``a_c = 0`` takes exactly the constant-speed path (``_speed_at`` returns
 ``v0`` and a zero rate), bit for bit the results of before.
 
+Standing vehicle (issue 10; not in the dissertation, whose road runs all drive)
+-------------------------------------------------------------------------------
+``simulate(standing=True)`` is a vehicle held on its brakes (traffic stopped in a queue on a
+crossing): ``V = 0``, no driver, the relative wind the wind itself (eq. 3.1-3.5 with
+``V = 0``: the yaw angle of the wind is ``pi/2 - alpha_w``, the side force's largest at
+``alpha_w = 0``).  The braked tyres hold the body laterally and in yaw until they slide, so
+``v`` and ``r`` stay 0 (``y`` and ``psi`` too); the body rolls, heaves and pitches on its
+springs as when driving, with the roll balance of eq. 4.7 alone (no lateral acceleration
+term).  The tyres' lateral forces are then the reactions of eq. 4.12 and 4.16:
+``F_f + F_r = m_s h phi'' - F_S`` and ``l_f F_f - l_r F_r + M_z = 0``.  Sliding starts where
+an axle's share exceeds its friction, ``|F_axle| > mu (F_z,l + F_z,r)`` on that axle: the
+performance column ``max_tyre_utilisation`` holds the larger of the two axles' ratios, and the
+drift column holds ``STANDING_DRIFT`` times it, so eq. 5.2's ``g`` (``failure_modes``) is 0
+exactly at the onset of sliding.  The sample stops there, failed: once it slides the held
+model no longer applies, and a sliding vehicle is not safe whatever distance it then
+travels.  Overturning is eq. 5.3 on the wheel loads, as when driving.  Assumptions: brakes on
+all four wheels, the friction coefficient the same for sliding as for rolling (``mu``), no
+tyre lateral compliance (the tyres' sideways deflection of a few mm is neglected); the onset of
+sliding taken as failure (conservative for a short gust, which may move the vehicle less than
+0.5 m).  Why not the driving model at a crawl: its driver's course-angle loop gain grows as
+``1 / V`` (``cw_ros.vehicles.integration_step``), so at 1 m/s it steers against a gust within
+milliseconds, as no driver does; without the driver a creeping vehicle weathercocks and
+drifts off its lane (0.89 of the car's samples at alpha_w = 60 deg, dry, u0 = 30 m/s), which a
+braked one does not.
+
 Wind input (``u`` at the reference height, see *The height of u0* below) enters through the
 relative wind of eq. 3.1-3.5 with the vehicle's own heading and lateral velocity, and the six
 quasi-steady loads of eq. 3.45-3.46 (no admittance: conservative for short gusts).
@@ -93,10 +118,10 @@ dry/wet ratio 1.30 against 1.33).  Read as 10-m means the same results would be 
 Recommendation: keep ``u0`` at the class reference height everywhere, say so in the surface
 metadata, and convert the 10-m mean with the site's roughness (the engine does this today).
 
-Validity: straight, flat road; ``V >= 1 m/s``; small roll and pitch; wind angle ``alpha_w`` in
-``[-pi/2, pi/2]`` with ``u >= 0``; steady tyres; no braking by the driver, no stability control
-(as the dissertation, section 7.3); a prescribed constant acceleration or deceleration where
-asked (above).
+Validity: straight, flat road; ``V >= 1 m/s`` driving, or standing (above); small roll and
+pitch; wind angle ``alpha_w`` in ``[-pi/2, pi/2]`` with ``u >= 0``; steady tyres; no braking
+by the driver, no stability control (as the dissertation, section 7.3); a prescribed constant
+acceleration or deceleration where asked (above).
 """
 
 import math
@@ -107,6 +132,7 @@ from numba import njit, prange
 
 from cw_ros.aero.coefficients import coefficients_for
 from cw_ros.vehicles.driver import DERIVATIVE_FILTER, STEER_LIMIT, PIDDriver
+from cw_ros.vehicles.integration_step import stable_step
 from cw_ros.vehicles.tyres import dugoff_forces, dugoff_lateral
 
 GRAVITY = 9.80665       # m/s^2, standard gravity
@@ -123,8 +149,8 @@ _LEFT = np.array([1.0, -1.0, 1.0, -1.0])
 (P_M, P_MS, P_LF, P_LR, P_T, P_H, P_IX, P_IY, P_IZ, P_KSF, P_KSR, P_CSF, P_CSR, P_CAF, P_CAR,
  P_MUF, P_MUR, P_KTF, P_KTR, P_KR, P_AREA, P_HREF, P_LREF, P_CS90, P_CSB, P_CL0, P_CL90,
  P_CMX90, P_CMXB, P_CMY0, P_CMY90, P_CMZ45, P_CD0, P_RHO, P_V, P_MU, P_ALPHA, P_FS, P_FL,
- P_FMX, P_FMY, P_FMZ, P_FD, P_AC, P_TA) = range(45)
-N_PARAMS = 45
+ P_FMX, P_FMY, P_FMZ, P_FD, P_AC, P_TA, P_STAND) = range(46)
+N_PARAMS = 46
 # state indices
 (S_Y, S_PSI, S_V, S_R, S_PHI, S_PHID, S_ZS, S_ZSD, S_TH, S_THD) = range(10)
 S_ZU, S_ZUD, S_IY, S_IPSI, S_PSIF = 10, 14, 18, 19, 20
@@ -210,13 +236,21 @@ class RoadVehicle:
         return np.array([front, front, rear, rear])
 
     def as_array(self, speed, friction, alpha_w, factors=(1.0,) * 6, air_density=AIR_DENSITY,
-                 acceleration=0.0, onset=0.0):
+                 acceleration=0.0, onset=0.0, standing=False):
         """Pack for the kernels; ``factors`` multiply ``(C_S, C_L, C_Mx, C_My, C_Mz, C_D)``.
 
         ``speed`` is ``v0``; ``acceleration`` ``a_c`` in m/s^2 from ``onset`` s
-        (:func:`speed_history`).
+        (:func:`speed_history`); ``standing``: the braked standing vehicle (module notes;
+        ``speed`` and ``acceleration`` must then be 0).
         """
-        speed, friction, alpha_w = _check_case(speed, friction, alpha_w)
+        if standing:
+            if float(speed) != 0.0 or float(acceleration) != 0.0:
+                raise ValueError(f"a standing vehicle has speed 0 and acceleration 0, got "
+                                 f"{speed!r} m/s and {acceleration!r} m/s^2")
+            _, friction, alpha_w = _check_case(SPEED_MIN, friction, alpha_w)
+            speed = 0.0
+        else:
+            speed, friction, alpha_w = _check_case(speed, friction, alpha_w)
         acceleration, onset = check_acceleration(acceleration, onset)
         c = self.coefficients
         out = np.empty(N_PARAMS)
@@ -239,6 +273,7 @@ class RoadVehicle:
         out[P_FS:P_AC] = f
         out[P_AC] = acceleration
         out[P_TA] = onset
+        out[P_STAND] = 1.0 if standing else 0.0
         return out
 
 
@@ -474,6 +509,7 @@ def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
     m_y = p[P_FMY] * qa * p[P_HREF] * (p[P_CMY0] + (p[P_CMY90] - p[P_CMY0]) * sp2)
     m_z = sgn * p[P_FMZ] * qa * p[P_LREF] * p[P_CMZ45] * math.sin(2.0 * abs(beta))
     m_z -= 0.5 * (lr - lf) * side
+    standing = p[P_STAND] != 0.0
     m_susp = 0.0
     sum_fs_front = 0.0
     sum_fs_rear = 0.0
@@ -499,16 +535,17 @@ def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
         if load < 0.0:
             load = 0.0
         fz[i] = load
-        steer = delta if front else 0.0
-        ux = speed - yw * r
-        uy = v + xw * r
-        alpha = steer - math.atan2(uy, ux)
-        u_wx = ux * math.cos(steer) + uy * math.sin(steer)
-        fyw = dugoff_lateral(alpha, load, p[P_MU], ca, u_wx, p[P_KR])
-        fxb = -fyw * math.sin(steer)
-        fyb = fyw * math.cos(steer)
-        sum_fy += fyb
-        yaw_moment += xw * fyb - yw * fxb
+        if not standing:
+            steer = delta if front else 0.0
+            ux = speed - yw * r
+            uy = v + xw * r
+            alpha = steer - math.atan2(uy, ux)
+            u_wx = ux * math.cos(steer) + uy * math.sin(steer)
+            fyw = dugoff_lateral(alpha, load, p[P_MU], ca, u_wx, p[P_KR])
+            fxb = -fyw * math.sin(steer)
+            fyb = fyw * math.cos(steer)
+            sum_fy += fyb
+            yaw_moment += xw * fyb - yw * fxb
         sum_fs += fs
         if front:
             sum_fs_front += fs
@@ -518,15 +555,30 @@ def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
         out[S_ZU + i] = x[S_ZUD + i]
         out[S_ZUD + i] = (-fs + (load - fz0)) / mu_i
     a11, a12, a22 = m, ms * h, p[P_IX] + ms * h * h
-    b1 = sum_fy + side - m * r * speed
-    b2 = m_x + ms * GRAVITY * h * phi - m_susp - ms * h * r * speed
-    det = a11 * a22 - a12 * a12
-    out[S_Y] = ydot
-    out[S_PSI] = r
-    out[S_V] = (a22 * b1 - a12 * b2) / det
-    out[S_R] = yaw_moment / p[P_IZ]
-    out[S_PHI] = x[S_PHID]
-    out[S_PHID] = (a11 * b2 - a12 * b1) / det
+    if standing:
+        # braked and held by its tyres (module notes, *Standing vehicle*): v' = r' = 0, the
+        # roll balance of eq. 4.7 alone, the tyres' lateral forces the reactions of eq. 4.12
+        # and 4.16 (the axles' share from the yaw balance about the centre of gravity)
+        phidd = (m_x + ms * GRAVITY * h * phi - m_susp) / a22
+        held = a12 * phidd - side
+        loads[9] = (held * lr - m_z) / (lf + lr)
+        loads[10] = (held * lf + m_z) / (lf + lr)
+        out[S_Y] = 0.0
+        out[S_PSI] = 0.0
+        out[S_V] = 0.0
+        out[S_R] = 0.0
+        out[S_PHI] = x[S_PHID]
+        out[S_PHID] = phidd
+    else:
+        b1 = sum_fy + side - m * r * speed
+        b2 = m_x + ms * GRAVITY * h * phi - m_susp - ms * h * r * speed
+        det = a11 * a22 - a12 * a12
+        out[S_Y] = ydot
+        out[S_PSI] = r
+        out[S_V] = (a22 * b1 - a12 * b2) / det
+        out[S_R] = yaw_moment / p[P_IZ]
+        out[S_PHI] = x[S_PHID]
+        out[S_PHID] = (a11 * b2 - a12 * b1) / det
     out[S_ZS] = x[S_ZSD]
     out[S_ZSD] = (sum_fs + lift) / ms
     out[S_TH] = x[S_THD]
@@ -548,6 +600,9 @@ def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
     return delta
 
 
+# a standing vehicle's drift column: this times its largest axle utilisation, so that eq. 5.2's
+# g = LATERAL_LIMIT - max|y| (failure_modes, 0.5 m) is 0 exactly where an axle starts to slide
+STANDING_DRIFT = 0.5
 # validity of the small-angle model; a sample beyond it has failed and is stopped there
 ROLL_VALID = 0.3      # rad body roll (both windward wheels long lifted)
 YAW_VALID = 1.0       # rad (eq. 5.4's limit is 0.2)
@@ -569,10 +624,11 @@ def _simulate_one(p, gains, wind, road, dt_in, dt, n_steps, stop, record_every, 
     k3 = np.empty(N_STATES)
     k4 = np.empty(N_STATES)
     xt = np.empty(N_STATES)
-    loads = np.empty(9)
+    loads = np.zeros(11)
     fz = np.empty(4)
     zr = np.zeros(4)
     has_road = road.shape[0] == 4
+    standing = p[P_STAND] != 0.0
     lf, lr, ms = p[P_LF], p[P_LR], p[P_MS]
     fz0f = 0.5 * ms * GRAVITY * lr / (lf + lr) + p[P_MUF] * GRAVITY
     fz0r = 0.5 * ms * GRAVITY * lf / (lf + lr) + p[P_MUR] * GRAVITY
@@ -602,6 +658,10 @@ def _simulate_one(p, gains, wind, road, dt_in, dt, n_steps, stop, record_every, 
         util = _lateral_demand(x, p, loads, fz)
         if util > max_util:
             max_util = util
+        if standing:
+            # sliding (an axle's tyres past friction) is the standing vehicle's drift: the
+            # drift column holds LATERAL_LIMIT times the utilisation (module notes)
+            max_y = max_util * STANDING_DRIFT
         if record_every > 0 and k % record_every == 0 and n_rec < hist.shape[0]:
             hist[n_rec, 0] = t
             hist[n_rec, 1] = loads[5]
@@ -622,6 +682,8 @@ def _simulate_one(p, gains, wind, road, dt_in, dt, n_steps, stop, record_every, 
         # failed on eq. 5.2-5.4 already (``stop``): the rest cannot undo it
         if min(min_f, min_r) <= stop[0] or max_y >= stop[1] or max_psi >= stop[2]:
             break
+        if standing and max_util >= 1.0:
+            break      # it slides: the held model ends there, failed (drift)
         # classical RK4 step
         for j in range(N_STATES):
             xt[j] = x[j] + 0.5 * dt * k1[j]
@@ -662,8 +724,16 @@ def _simulate_one(p, gains, wind, road, dt_in, dt, n_steps, stop, record_every, 
 def _lateral_demand(x, p, loads, fz):
     """Side force over the friction available on all four wheels, ``|F_S| / (mu sum F_z)``.
 
-    The quasi-static sideslip utilisation (>= 1: the tyres cannot hold the vehicle).
+    The quasi-static sideslip utilisation (>= 1: the tyres cannot hold the vehicle).  For a
+    standing vehicle the larger of its axles' held lateral force over their friction
+    (``loads[9]``, ``loads[10]``, front and rear): >= 1, that axle slides.
     """
+    if p[P_STAND] != 0.0:
+        front = fz[0] + fz[1]
+        rear = fz[2] + fz[3]
+        if front <= 0.0 or rear <= 0.0:
+            return 1e300
+        return max(abs(loads[9]) / (p[P_MU] * front), abs(loads[10]) / (p[P_MU] * rear))
     total = fz[0] + fz[1] + fz[2] + fz[3]
     if total <= 0.0:
         return 1e300
@@ -678,11 +748,49 @@ def _simulate_batch(params, gains, winds, roads, dt_in, dt, n_steps, stop, recor
                       record_every, hist[s], perf[s])
 
 
-# Fixed RK4 step.  The stiffest mode is the damper on the light unsprung mass, eigenvalue
+# Fixed RK4 step, the cap of the rule (integration_step).  Without the driver, or driving at
+# 80 km/h and above, the stiffest mode is the damper on the light unsprung mass, eigenvalue
 # about -C_s / m_u (van: 20000 / 25 = -800 1/s), so RK4 is stable below 2.78 / 800 = 3.5 ms;
 # 2 ms keeps a margin and test_fixed_step_converges finds the performance values within 1e-5
-# of a 0.25-ms run for every class (at 3 ms the van is off by 1e-3, at 4 ms unstable).
-DEFAULT_STEP = 2e-3   # s
+# of a 0.25-ms run for every class (at 3 ms the van is off by 1e-3, at 4 ms unstable).  At
+# low speed the driver's course-angle loop is stiffer (cw_ros.vehicles.integration_step).
+DEFAULT_STEP = 2e-3   # s, the cap of integration_step's rule
+
+
+def slowest_speed(v0, acceleration, onset, duration):
+    """The lowest speed of a record of ``duration`` s (``speed_history``), in m/s."""
+    return float(np.min(speed_history(np.array([0.0, max(onset, 0.0), duration]), v0,
+                                      acceleration, onset)))
+
+
+def rest_rhs(vehicle, speed, friction, alpha_w, driver=None, air_density=AIR_DENSITY,
+             standing=False):
+    """The kernel's own right-hand side ``f(x)`` at ``t = 0`` with no wind (for its Jacobian).
+
+    ``driver`` and ``standing`` as ``simulate``; ``speed`` in m/s.
+    """
+    driver = PIDDriver() if driver is None else driver
+    p = vehicle.as_array(speed, friction, alpha_w, air_density=air_density, standing=standing)
+    gains = driver.as_array()
+    wind = np.zeros(2)
+    road = np.zeros(0)          # flat road (the kernel's per-step road heights)
+    out, loads, fz = np.empty(N_STATES), np.zeros(11), np.empty(4)
+
+    def rhs(x):
+        _rhs(0.0, np.ascontiguousarray(x), p, gains, wind, road, 1.0, out, loads, fz)
+        return out.copy()
+    return rhs
+
+
+def integration_step(vehicle, speed, friction, alpha_w, driver=None, air_density=AIR_DENSITY,
+                     dt_max=DEFAULT_STEP, standing=False):
+    """The RK4 step in s for this case by the rule of ``cw_ros.vehicles.integration_step``.
+
+    The kernel's own right-hand side linearised at rest at ``speed`` (m/s; the record's
+    slowest); ``driver`` and ``standing`` as ``simulate``.
+    """
+    rhs = rest_rhs(vehicle, speed, friction, alpha_w, driver, air_density, standing)
+    return stable_step(rhs, N_STATES, dt_max)
 
 
 def check_wind_batch(winds, dt_in, duration, dt, dt_max, why=""):
@@ -730,16 +838,17 @@ def sample_steps(n, duration, dt, durations=None, stop=None):
 
 
 def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=None,
-             factors=None, roads=None, dt=DEFAULT_STEP, record_every=0,
-             air_density=AIR_DENSITY, durations=None, stop=None, acceleration=0.0, onset=0.0):
+             factors=None, roads=None, dt=None, record_every=0,
+             air_density=AIR_DENSITY, durations=None, stop=None, acceleration=0.0, onset=0.0,
+             standing=False):
     """Integrate a batch of samples in parallel (numba, fixed-step RK4).
 
     Parameters
     ----------
     vehicle : RoadVehicle
     speed, friction, alpha_w : float
-        Vehicle speed ``v0`` in m/s (1-70), road friction (0.9 dry, 0.5 wet), wind angle in
-        rad.
+        Vehicle speed ``v0`` in m/s (1-70; 0 with ``standing``), road friction (0.9 dry, 0.5
+        wet), wind angle in rad.
     winds : array_like, shape (n, n_t)
         Total wind speed at the class's reference height in m/s, sampled every ``dt_in`` s
         from ``t = 0`` (linear interpolation between, held after the end).
@@ -753,8 +862,9 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
         Coefficient factors ``(C_S, C_L, C_Mx, C_My, C_Mz, C_D)`` per sample (default ones).
     roads : array_like, shape (n, 4, n_t), optional
         Road heights under lf, rf, lr, rr in m at the input samples (``road_profile``).
-    dt : float
-        Integration step in s.
+    dt : float, optional
+        Integration step in s; default ``integration_step`` at the record's slowest speed
+        (``DEFAULT_STEP`` wherever that is stable, shorter at low speed with the driver on).
     record_every : int
         Record the history every that many steps (0: none).
     durations : array_like, shape (n,), optional
@@ -770,6 +880,9 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
         speed is ``v0`` up to ``onset``, then ``v0 + a_c (t - onset)`` (eq. 3.6), held at 1
         or 70 m/s once it gets there (``speed_history``; module notes, *Acceleration and
         braking*).  Default: constant speed, bit for bit the constant-speed kernel.
+    standing : bool
+        The braked standing vehicle (module notes, *Standing vehicle*): ``speed`` 0, no
+        acceleration, no driver (``driver`` must be None or disabled).
 
     Returns
     -------
@@ -790,7 +903,14 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     performance values are those reached by then (a roll-over sets both load ratios to 0).
     """
     if driver is None:
-        driver = PIDDriver()
+        driver = PIDDriver(enabled=not standing)
+    if standing and driver.enabled:
+        raise ValueError("driver: a standing vehicle is not steered; pass none or "
+                         "PIDDriver(enabled=False)")
+    if dt is None:
+        check_acceleration(acceleration, onset)
+        dt = integration_step(vehicle, slowest_speed(speed, acceleration, onset, duration),
+                              friction, alpha_w, driver, air_density, standing=standing)
     winds = check_wind_batch(winds, dt_in, duration, dt, 0.01, " (the unsprung modes)")
     n = winds.shape[0]
     if factors is None:
@@ -799,7 +919,7 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     if factors.shape != (n, 6):
         raise ValueError(f"factors must have shape ({n}, 6), got {factors.shape}")
     params = np.stack([vehicle.as_array(speed, friction, alpha_w, f, air_density,
-                                        acceleration, onset) for f in factors])
+                                        acceleration, onset, standing) for f in factors])
     if roads is None:
         roads = np.zeros((n, 0, 1))
     else:
