@@ -60,8 +60,9 @@ Integration step: ``road_vehicle.integration_step`` at the record's slowest spee
 40 km/h with the driver on), resolved once per limit state and recorded as ``dt``.
 
 Assumptions and validity: straight flat road (no road irregularity), ``v0`` constant or
-``v0 + a_c (t - GUST_START)`` (the kernels need ``v0 >= 1 m/s``; grid speeds below are
-evaluated at ``V_MIN``, standing as above, and a braking vehicle is held there), ``alpha_w`` in
+``v0 + a_c (t - GUST_START)`` (the kernels need ``v0 >= 1 m/s`` driving; grid speeds below
+are standing, as above, or with ``acceleration`` evaluated from ``V_MIN``, where a braking
+vehicle is held too), ``alpha_w`` in
 ``[-pi/2, pi/2]``, wind from the right (the other side is the mirror image).  ``T_CAP`` (estimate):
 the 1-cos gust's rise then lasts 4 s, long against the roll and yaw time constants (below 1 s)
 and the driver's (1-2 s), so its peak loads are quasi-static; what a longer gust adds (longer

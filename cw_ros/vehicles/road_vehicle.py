@@ -889,7 +889,9 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     performance : ndarray, shape (n, 5)
         Columns ``PERFORMANCE``: minimum windward-or-lee wheel load ratio ``Q_dyn/Q_sta`` on
         the front and on the rear axle (eq. 5.3 per axle), ``max |y|`` (eq. 5.2), ``max |psi|``
-        (eq. 5.4) and the largest side force over the friction available.
+        (eq. 5.4) and the largest side force over the friction available.  Standing: the
+        largest axle's held force over its friction, and ``STANDING_DRIFT`` times it in place
+        of ``max |y|`` (module notes).
     history : ndarray, shape (n, n_rec, 15) or None
         Columns ``HISTORY`` (``speed`` is ``v(t)``, ``v_res`` and ``beta_w`` the relative
         wind speed and yaw angle in the body's axes, eq. 3.1-3.8); rows after a sample
