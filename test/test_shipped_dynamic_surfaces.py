@@ -3,6 +3,9 @@
 A column of each shipped dynamic surface is rebuilt here with the settings, seed and roughness
 its metadata records, through the build's own column code (``dynamic._column``), and must give
 the file's values (stored as float32; the monotone enforcement is along u0 within a column).
+The dynamic road surfaces finished so far wait in ``config/surfaces/dynamic/`` (selectable,
+not the default) until every road class is built: the classes' order means something only
+when all come from the same model.
 """
 
 import dataclasses
@@ -17,12 +20,14 @@ from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "config" / "surfaces"
+STAGED = SHIPPED / "dynamic"
+STAGED_CLASSES = ("truck",)   # the road classes built so far
 
 pytestmark = pytest.mark.slow
 
 
 def _dynamic_files():
-    return sorted(p for p in SHIPPED.glob("*.npz")
+    return sorted(p for p in [*SHIPPED.glob("*.npz"), *STAGED.glob("*.npz")]
                   if load_surface(p).metadata.get("model") == "dynamic")
 
 
@@ -41,14 +46,13 @@ def test_the_shipped_train_surface_is_dynamic_with_its_quasi_static_one_beside_i
         "quasi-static"
 
 
-@pytest.mark.parametrize("index", [(8, 6, 1), (4, 7, 2)])   # 160 km/h 0 deg inner, 80 15 outer
-def test_a_column_of_the_shipped_train_surface_rebuilds_to_the_same_values(index, tmp_path):
-    s = load_surface(SHIPPED / "train.npz")
+def _rebuilt_column(path, vehicle_class, index, tmp_path):
+    s = load_surface(path)
     meta = s.metadata
-    vehicle = load_catalogue(default_vehicle_directory(), ["train"])["train"]
+    vehicle = load_catalogue(default_vehicle_directory(), [vehicle_class])[vehicle_class]
     iv, ia, ic = index
     progress = tmp_path / "column.json"
-    job = (str(vehicle.path), "train", list(map(float, s.mean_speed)),
+    job = (str(vehicle.path), vehicle_class, list(map(float, s.mean_speed)),
            float(s.vehicle_speed[iv]), float(s.wind_angle[ia]), s.conditions[ic], index,
            int(meta["seed"]), meta["samples"]["settings"], float(meta["roughness_length"]),
            str(progress), None, 0)
@@ -56,9 +60,41 @@ def test_a_column_of_the_shipped_train_surface_rebuilds_to_the_same_values(index
     points = {int(k): v for k, v in json.loads(progress.read_text())["points"].items()}
     pf = np.array([min(max(points[i]["pf"], dynamic.PROBABILITY_FLOOR), 1.0)
                    for i in range(s.mean_speed.size)])
-    expected = np.maximum.accumulate(pf)                       # enforce_monotone along u0
-    np.testing.assert_allclose(s.probability_table[:, iv, ia, ic], expected, rtol=1e-6)
+    return s.probability_table[:, iv, ia, ic], np.maximum.accumulate(pf)   # enforce_monotone
+
+
+@pytest.mark.parametrize("index", [(8, 6, 1), (4, 7, 2)])   # 160 km/h 0 deg inner, 80 15 outer
+def test_a_column_of_the_shipped_train_surface_rebuilds_to_the_same_values(index, tmp_path):
+    shipped, expected = _rebuilt_column(SHIPPED / "train.npz", "train", index, tmp_path)
+    np.testing.assert_allclose(shipped, expected, rtol=1e-6)
     assert any(1e-3 < p < 3e-2 for p in expected)              # the column crosses the band
+
+
+# the new code of road model 0.3: the truck standing (v0 = 0, alpha_w 0, dry) and at 20 km/h
+# (alpha_w 30 deg, wet), where the rule's step is checked (2 ms for the truck from 10 km/h)
+@pytest.mark.parametrize("name, index", [("truck", (0, 6, 0)), ("truck", (1, 8, 1))])
+def test_a_column_of_each_staged_road_surface_rebuilds_to_the_same_values(name, index,
+                                                                           tmp_path):
+    shipped, expected = _rebuilt_column(STAGED / f"{name}.npz", name, index, tmp_path)
+    np.testing.assert_allclose(shipped, expected, rtol=1e-6)
+    assert any(1e-3 < p < 3e-2 for p in expected)
+
+
+def test_the_staged_road_surfaces_are_dynamic_on_the_default_grid_beside_quasi_static_ones():
+    assert sorted(p.stem for p in STAGED.glob("*.npz")) == sorted(STAGED_CLASSES)
+    for name in STAGED_CLASSES:
+        s = load_surface(STAGED / f"{name}.npz")
+        meta = s.metadata
+        assert meta["model"] == "dynamic"
+        assert meta["model_version"] == dynamic.model_version("road")
+        assert meta["preset"] == "default" and s.conditions == ("dry", "wet")
+        grid = dynamic.preset_for(load_catalogue(default_vehicle_directory(), [name])[name],
+                                  "default")
+        for axis in ("mean_speed", "vehicle_speed", "wind_angle"):
+            np.testing.assert_allclose(getattr(s, axis), grid[axis])
+        assert "standing" in meta and "integration_step" in meta
+        # the default set stays quasi-static until every road class is built
+        assert load_surface(SHIPPED / f"{name}.npz").metadata["model"] == "quasi-static"
 
 
 def test_every_shipped_dynamic_surface_records_what_made_it():
