@@ -38,7 +38,6 @@ import numpy as np
 
 SAFETY = 0.7           # fraction of the RK4 stability limit (module notes)
 JACOBIAN_STEP = 1e-7   # central-difference step on the states (their scales: m, rad, m/s)
-_RK4_REAL_LIMIT = 2.785293563405282   # |lambda dt| where RK4's region meets the real axis
 
 
 def _rk4_amplification(z):
@@ -56,7 +55,9 @@ def rk4_stable_step(eigenvalues):
     for lam in np.asarray(eigenvalues, dtype=complex).ravel():
         if not lam.real < 0.0:
             continue
-        # bracket: inside at 0+, outside beyond 3 / |lambda| (the region's radius is < 3)
+        # bracket: inside at 0+, outside at 3 / |lambda| (in the left half-plane the region
+        # lies inside |z| < 2.97;
+        # were a ray to reach further, the result would only be smaller: on the safe side)
         lo, hi = 0.0, 3.0 / abs(lam)
         for _ in range(60):
             mid = 0.5 * (lo + hi)
