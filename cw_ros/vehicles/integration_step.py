@@ -55,9 +55,8 @@ def rk4_stable_step(eigenvalues):
     for lam in np.asarray(eigenvalues, dtype=complex).ravel():
         if not lam.real < 0.0:
             continue
-        # bracket: inside at 0+, outside at 3 / |lambda| (in the left half-plane the region
-        # lies inside |z| < 2.97;
-        # were a ray to reach further, the result would only be smaller: on the safe side)
+        # bracket: inside at 0+, outside at 3 / |lambda| (in the left half-plane the region lies
+        # inside |z| < 2.97; a ray reaching further would only make the step smaller: safe)
         lo, hi = 0.0, 3.0 / abs(lam)
         for _ in range(60):
             mid = 0.5 * (lo + hi)
