@@ -104,13 +104,9 @@ def test_standing_grid_point_uses_the_standing_model_and_the_trailer_has_none():
     assert ls.standing and ls.speed == 0.0 and not ls.driver.enabled
     assert ls.dt == road_vehicle.DEFAULT_STEP
     moving = GustLimitState(MODELS["car"], 30.0, 20 / 3.6, np.deg2rad(60.0), 0.9)
-    assert not moving.standing and moving.driver.enabled and moving.dt < moving_dt_cap()
+    assert not moving.standing and moving.driver.enabled and moving.dt < road_vehicle.DEFAULT_STEP
     with pytest.raises(ValueError, match="standing"):
         GustLimitState(MODELS["car_light_trailer"], 30.0, 0.0, 0.0, 0.9)
-
-
-def moving_dt_cap():
-    return road_vehicle.DEFAULT_STEP
 
 
 def test_default_grid_of_the_trailers_starts_where_they_drive_and_versions_are_per_kind():
