@@ -271,11 +271,9 @@ class GustLimitState:
         kernel = car_trailer if self.is_trailer else road_vehicle
         slowest = road_vehicle.slowest_speed(self.speed, self.acceleration, GUST_START,
                                              self.t[-1])
-        self.dt = (road_vehicle.integration_step(model, 0.0, self.friction, self.alpha_w,
-                                                 self.driver, standing=True)
-                   if self.standing else
-                   kernel.integration_step(model, slowest, self.friction, self.alpha_w,
-                                           self.driver))
+        held = {"standing": True} if self.standing else {}   # (road_vehicle only, above)
+        self.dt = kernel.integration_step(model, slowest, self.friction, self.alpha_w,
+                                          self.driver, **held)
         self.n_calls = 0
 
     def factors(self, x):
