@@ -6,7 +6,8 @@ blocks of 1000) and of one ``snapshot`` (best of 20), and the cost per sample of
 statistics publisher does: ``rate`` updates and one statistics message per 1-s publication
 period.  The baseline is what a user would write (``RunningSums``: running sums over deques for
 mean, std and the 3-s gust with a monotonic deque for its maximum, and
-``scipy.stats.weibull_min.fit`` over the Weibull window once per period, not per sample).  Both
+``scipy.stats.weibull_min.fit`` over the Weibull window at the same cadence as cw_ros: at the
+first message of each ``WEIBULL_REFIT`` (60-s) interval of sample time).  Both
 sides are run in the same process on the same stream and timed alike by :func:`period_cost`:
 the best of blocks of ``PERIODS`` whole publication periods each (at least ``BLOCKS`` blocks and
 ``MIN_TIMED`` seconds of them; the windows full and evicting before the first block).  Then
@@ -31,10 +32,12 @@ from scipy import stats
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # run from a checkout
 
-from cw_ros.wind.statistics import RollingWindStatistics  # noqa: E402
+from cw_ros.wind.statistics import WEIBULL_REFIT, RollingWindStatistics  # noqa: E402
 
 STEADY = 20000  # timed updates once the windows are full
-PERIODS = 5     # period_cost: blocks of this many 1-s publication periods, the best of
+# period_cost: blocks of this many 1-s publication periods, the best of (one Weibull refit
+# interval: every block holds exactly one refit on either side)
+PERIODS = int(WEIBULL_REFIT)
 BLOCKS = 5      # at least this many blocks and
 MIN_TIMED = 2.0  # at least this many seconds of them (the machine is shared), but
 MAX_BLOCKS = 200  # at most this many
@@ -67,7 +70,7 @@ def rolling_cost(rate, window, weibull_window):
         per_update = min(per_update, (time.thread_time() - t0) / chunk)
     per_snapshot = math.inf
     for i in range(fill + STEADY, fill + STEADY + 20):
-        upd(t[i], u[i], d[i])               # a new sample: the Weibull fit is redone
+        upd(t[i], u[i], d[i])               # (the Weibull fit is redone in update, once a minute)
         t0 = time.thread_time()
         s.snapshot(now=t[i])
         per_snapshot = min(per_snapshot, time.thread_time() - t0)
@@ -86,13 +89,13 @@ class CwRos:
 
 
 class RunningSums:
-    """The baseline a user would write: running sums over deques, a Weibull refit per message.
+    """The baseline a user would write: running sums over deques, a scipy Weibull refit.
 
     Mean and standard deviation from running sums over the averaging window (eq. 2.5-2.6), the
     3-s moving-mean gust from a running sum and its maximum over the window from a monotonic
     deque, and the Weibull fit by ``scipy.stats.weibull_min.fit(floc=0)`` over the Weibull
-    window in :meth:`message`, once per publication period (not per sample) -- the statistics a
-    ``WindStatistics`` message needs.
+    window in :meth:`message`, at the first message of each ``WEIBULL_REFIT`` interval (the
+    cadence of cw_ros) -- the statistics a ``WindStatistics`` message needs.
     """
 
     def __init__(self, window, weibull_window, gust_window=3.0):
@@ -100,6 +103,7 @@ class RunningSums:
         self.window, self.weibull_window, self.gust_window = window, weibull_window, gust_window
         self.win, self.gust, self.gust_max, self.wb = deque(), deque(), deque(), deque()
         self.su = self.su2 = self.sg = 0.0
+        self.fit, self.fit_interval = (math.nan, math.nan), None
 
     def update(self, t, u, d):
         self.win.append((t, u))
@@ -124,13 +128,16 @@ class RunningSums:
             self.wb.popleft()
 
     def message(self, now):
-        """A statistics message: mean, std, gust, Weibull (refit now)."""
+        """A statistics message: mean, std, gust, Weibull (refit in a new refit interval)."""
         n = len(self.win)
         mean = self.su / n
         std = math.sqrt(max((self.su2 - self.su * mean) / (n - 1), 0.0))
-        speeds = np.fromiter((x for _, x in self.wb), float, len(self.wb))
-        shape, _, scale = stats.weibull_min.fit(np.maximum(speeds, 1e-3), floc=0)
-        return mean, std, self.gust_max[0][1], shape, scale
+        interval = math.floor(now / WEIBULL_REFIT)
+        if interval != self.fit_interval:
+            speeds = np.fromiter((x for _, x in self.wb), float, len(self.wb))
+            shape, _, scale = stats.weibull_min.fit(np.maximum(speeds, 1e-3), floc=0)
+            self.fit, self.fit_interval = (shape, scale), interval
+        return mean, std, self.gust_max[0][1], *self.fit
 
 
 def period_cost(make, rate, window, weibull_window, periods=PERIODS):
@@ -185,8 +192,8 @@ def main():
           f"1-s period, best block of {PERIODS} periods (at least {BLOCKS} blocks and "
           f"{MIN_TIMED:.0f} s of them, at most {MAX_BLOCKS}), the same loop for cw_ros and the "
           "baseline")
-    print("baseline: running sums over deques, scipy Weibull refit once per 1-s period "
-          "(RunningSums)")
+    print(f"baseline: running sums over deques, scipy Weibull refit once per "
+          f"{WEIBULL_REFIT:.0f} s of sample time as cw_ros (RunningSums)")
     print(f"{'rate':>6} {'window':>8} {'weibull':>8} {'in window':>10} {'in weibull':>11} "
           f"{'update':>10} {'snapshot':>10} {'per sample':>11} {'baseline':>11} {'ratio':>8}")
     for rate, window, wb in cases:

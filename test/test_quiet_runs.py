@@ -6,6 +6,9 @@
   every snapshot the timers deliver), on the shipped storm for every policy and on random
   storms with dropouts (Hypothesis): every change with its numbers and reason, the per-class
   states, the decision times and the plot series;
+- the files ``analyze`` writes (the analysis bag with its statistics messages encoded and
+  appended in bulk, and the timeline) byte for byte against the per-sample path and against
+  the streaming statistics (``batch_statistics=False``: the live nodes' own classes);
 - the raw table (``cw_ros.warning.raw_table``) against ``RiskPolicy.raw`` at random snapshots:
   every entry it calls certain has the policy's level and speed limit;
 - the bulk MCAP read (``cw_ros.bags.mcap_bulk``) against the damage-tolerant scanner, and its
@@ -50,6 +53,25 @@ def _everything(result):
                  result.end, result.error))
 
 
+def _written(out, bag, site, **options):
+    result = analyze(bag, site, plot=False, out=out, **options)
+    return result, {f: (out / f).read_bytes() for f in (
+        "analysis/analysis.mcap", "analysis/metadata.yaml", "timeline.txt")}
+
+
+def test_shipped_storm_written_bulk_equals_per_sample_and_streaming_byte_for_byte(tmp_path):
+    bulk, files = _written(tmp_path / "bulk", STORM, SITE)
+    assert bulk.bulk_samples > 0.95 * bulk.samples
+    for options in (dict(bulk=False), dict(batch_statistics=False)):
+        _, other = _written(tmp_path / "other", STORM, SITE, **options)
+        assert files == other, options
+    # the bag holds a statistics message per snapshot, Weibull fits among them
+    stats = [m.message for m in read_messages(tmp_path / "bulk" / "analysis")
+             if m.topic == "/wind_statistics"]
+    assert len(stats) == len(bulk.series["time"]) > 10_000
+    assert sum(math.isfinite(m.weibull_shape) for m in stats) > 0.9 * len(stats)
+
+
 def test_shipped_storm_every_policy_bulk_equals_per_sample():
     bulk = analyze(STORM, SITE, policies=ROAD_POLICIES, plot=False)
     per_sample = analyze(STORM, SITE, policies=ROAD_POLICIES, plot=False, bulk=False)
@@ -91,6 +113,9 @@ def test_random_storms_bulk_equals_per_sample(tmp_path_factory, seed, dropouts, 
     assert _everything(bulk) == _everything(per_sample) == _everything(plain)
     assert bulk.evaluations == per_sample.evaluations
     assert bulk.bulk_samples > 0
+    written, files = _written(tmp_path / "bulk", bag, site)
+    assert _everything(written) == _everything(bulk)
+    assert files == _written(tmp_path / "per_sample", bag, site, bulk=False)[1]
 
 
 def test_raw_table_equals_the_policy_where_certain():

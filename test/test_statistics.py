@@ -289,7 +289,9 @@ def test_rolling_weibull_matches_scipy_on_the_window_raw_samples():
     for a, b in zip(t.tolist(), u.tolist()):
         stats_.update(a, b)
     k, b = stats_.snapshot().weibull_shape, stats_.snapshot().weibull_scale
-    raw = u[t > t[-1] - 86400.0]
+    # the fit was refreshed at the first sample of the last 60-s interval of sample time
+    refit = math.floor(t[-1] / 60.0) * 60.0
+    raw = u[(t > refit - 86400.0) & (t <= refit)]
     k_ref, _, b_ref = stats.weibull_min.fit(raw, floc=0)
     # binning at 0.01 m/s moves the MLE by ~1e-6 relative; scipy's optimiser stops at ~1e-5
     assert k == pytest.approx(k_ref, rel=1e-4)
@@ -300,12 +302,32 @@ def test_rolling_weibull_matches_scipy_on_the_window_raw_samples():
 
 
 def test_rolling_weibull_is_nan_until_enough_samples():
-    stats_ = RollingWindStatistics(weibull_min_samples=100)
+    stats_ = RollingWindStatistics(weibull_min_samples=100, weibull_refit=1.0)
     for i in range(99):
         stats_.update(float(i), 5.0 + (i % 7))
     assert math.isnan(stats_.snapshot().weibull_shape)
     stats_.update(99.0, 6.0)
     assert math.isfinite(stats_.snapshot().weibull_shape)
+
+
+def test_rolling_weibull_is_refreshed_at_the_first_sample_of_each_refit_interval():
+    # 1 Hz, 60-s intervals: the fit after t = 120 s (121 samples) holds until t = 180 s
+    rng = np.random.default_rng(5)
+    u = np.round(rng.weibull(2.0, 400) * 8.0, 2)
+    stats_ = RollingWindStatistics(weibull_min_samples=100)
+    seen = []
+    for i in range(400):
+        stats_.update(float(i), float(u[i]))
+        seen.append(stats_.snapshot().weibull_shape)
+    assert all(math.isnan(k) for k in seen[:120])          # the fit at 60 s had 61 samples
+    for start in (120, 180, 240, 300, 360):
+        expected = weibull_fit(np.where(u[:start + 1] == 0.0, 0.001, u[:start + 1]))[0]
+        block = seen[start:start + 60]
+        assert block == [block[0]] * len(block)
+        assert block[0] == pytest.approx(expected, rel=1e-12)
+    assert seen[179] != seen[180]
+    with pytest.raises(ValueError, match="weibull_refit"):
+        RollingWindStatistics(weibull_refit=0.0)
 
 
 # ------------------------------------------------------------------ rejections and quality

@@ -1,5 +1,14 @@
 """RollingWindStatistics gives bit-identical results to the implementation frozen at ea5e359.
 
+All but two fields, bit for bit.  The Weibull fit is no longer made per snapshot but once per
+``weibull_refit`` interval of sample time (60 s), in one compiled loop for the live and the batch
+statistics (issue 11: a refit per snapshot was most of the cost of a written batch analysis).
+So ``weibull_shape`` and ``weibull_scale`` are left out here (``test_statistics.py`` and
+``test_weibull_fit.py`` check them against scipy and a direct solution of eq. 2.18-2.19), and
+the hash chain ``digest_fixed`` covers every other value of every operation.  That chain was
+added to the fixture by the code before the change, after it reproduced the full chain of
+ea5e359 (``--add-fixed``), so it too is the frozen implementation's.
+
 The statistics were split into small add/evict estimators (issue 11 item 4) without changing a
 number.  ``test/data/statistics_frozen.npz`` holds the outputs of the class as it was *before*
 that split (commit ea5e359, one class with positional tuples), produced by::
@@ -40,6 +49,7 @@ SNAPSHOT_FIELDS = ("quality", "window", "sample_count", "rejected_count", "mean_
                    "mean_direction", "wind_angle", "weibull_shape", "weibull_scale",
                    "gust_rate", "mean_gust_duration", "mean_gust_amplitude", "stamp")
 _NAN = np.frombuffer(np.float64(math.nan).tobytes(), np.float64)[0]
+WEIBULL = [SNAPSHOT_FIELDS.index(f) for f in ("weibull_shape", "weibull_scale")]
 
 
 # ------------------------------------------------------------------ records
@@ -212,11 +222,17 @@ def run(kwargs, ops):
     return out
 
 
-def digests(outputs):
-    """SHA-256 chain over the outputs; entry i covers operations 0..i."""
+def digests(outputs, weibull=True):
+    """SHA-256 chain over the outputs; entry i covers operations 0..i.
+
+    ``weibull=False``: the two Weibull fields left out (the chain ``digest_fixed`` of every
+    other value).
+    """
     h = hashlib.sha256()
     out = []
     for accepted, values, counts, message in outputs:
+        if not weibull:
+            values = np.delete(values, WEIBULL)
         values = np.where(np.isnan(values), _NAN, values).astype("<f8")
         h.update(b"\x01" if accepted else b"\x00")
         h.update(values.tobytes())
@@ -224,6 +240,25 @@ def digests(outputs):
         h.update(message.encode("utf-8") + b"\x00")
         out.append(h.hexdigest())
     return out
+
+
+def add_fixed(path):
+    """Add the ``digest_fixed`` chains to the fixture, after checking the full chains."""
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    for name, (kwargs, ops) in all_records().items():
+        outputs = run(kwargs, ops)
+        rows = arrays[f"{name}/rows"]
+        chain = digests(outputs)
+        if chain[-1] != str(arrays[f"{name}/digest"]):
+            sys.exit(f"{name}: this code does not reproduce the frozen chain")
+        fixed = digests(outputs, weibull=False)
+        arrays[f"{name}/digest_fixed"] = np.array(fixed[-1])
+        arrays[f"{name}/digest_rows_fixed"] = np.array([fixed[i] for i in rows])
+    tmp = pathlib.Path(path).with_name(pathlib.Path(path).name + ".tmp")
+    with open(tmp, "wb") as f:
+        np.savez_compressed(f, **arrays)
+    tmp.replace(path)
 
 
 def all_records():
@@ -283,14 +318,16 @@ def test_statistics_are_bit_identical_to_the_frozen_implementation(name, frozen,
         got = outputs[row]
         assert got[0] == accepted, (name, int(row))
         same = (got[1] == values) | (np.isnan(got[1]) & np.isnan(values))
+        same[WEIBULL] = True                     # refit per interval now (module notes)
         assert same.all(), (name, int(row), {f: (float(a), float(b)) for f, a, b, s in zip(
             SNAPSHOT_FIELDS, got[1], values, same) if not s})
         assert got[2].tolist() == counts.tolist(), (name, int(row))
         assert got[3] == str(message), (name, int(row))
-    # every operation, not only the stored rows: the hash chain
-    chain = digests(outputs)
-    assert [chain[i] for i in frozen[f"{name}/rows"]] == frozen[f"{name}/digest_rows"].tolist()
-    assert chain[-1] == str(frozen[f"{name}/digest"]), name
+    # every operation, not only the stored rows: the hash chain of all but the Weibull fit
+    chain = digests(outputs, weibull=False)
+    assert [chain[i] for i in frozen[f"{name}/rows"]] == \
+        frozen[f"{name}/digest_rows_fixed"].tolist()
+    assert chain[-1] == str(frozen[f"{name}/digest_fixed"]), name
 
 
 def test_the_frozen_records_reach_every_branch(results):
@@ -315,6 +352,6 @@ def test_the_frozen_records_reach_every_branch(results):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3 or sys.argv[1] != "--write":
-        sys.exit(f"usage: python {sys.argv[0]} --write test/data/statistics_frozen.npz")
-    write(sys.argv[2])
+    if len(sys.argv) != 3 or sys.argv[1] not in ("--write", "--add-fixed"):
+        sys.exit(f"usage: python {sys.argv[0]} --write|--add-fixed test/data/statistics_frozen.npz")
+    (write if sys.argv[1] == "--write" else add_fixed)(sys.argv[2])

@@ -16,16 +16,20 @@ import pathlib
 import shutil
 import tempfile
 
+import numpy as np
 from mcap.writer import CompressionType, Writer as McapWriter
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.writer import CompressionMode
 
 from cw_ros.bags.types import to_rosbags, typestore
 
 _log = logging.getLogger(__name__)
 _ZERO = QosTime(sec=0, nsec=0)
 _INFINITE = QosTime(sec=9223372036, nsec=854775807)
+# an MCAP Message record before its data: opcode, length, channel, sequence, log and publish time
+_RECORD_HEAD = 1 + 8 + 2 + 4 + 8 + 8
 
 
 def qos(reliable=True, transient_local=False, depth=10):
@@ -113,6 +117,73 @@ class BagWriter:
         self._writer.write(connection, int(log_time_ns), bytes(data))
         self.count += 1
 
+    def write_rows(self, topic, msgtype, log_times_ns, rows, which=None):
+        """Write many CDR-serialised messages of one topic at once, at ``log_times_ns``.
+
+        ``rows`` is a sequence of uint8 matrices, one message per row (the matrices may differ
+        in width: one per anemometer); message ``i`` is the next row of matrix ``which[i]``
+        (None: the matrices one after another).  The file is byte for byte what as many
+        :meth:`write_raw` calls write: the pinned rosbags 0.11.9 MCAP storage's Message records
+        (opcode, length, channel, sequence 0, log and publish time, data), appended to its
+        pending chunk and closed at the same place, after the record that takes the chunk past
+        1 MiB; the chunk's, the storage's and the writer's index, times and counts updated as
+        their ``write`` updates them (a test compares both bags).
+        """
+        connection = self.add_topic(topic, msgtype)
+        rows = [np.asarray(r, dtype=np.uint8) for r in rows]
+        if any(r.ndim != 2 for r in rows):
+            raise ValueError(f"rows: must be matrices, got shapes {[r.shape for r in rows]}")
+        times = np.asarray(log_times_ns, dtype=np.int64)
+        if which is None:
+            which = np.repeat(np.arange(len(rows)), [r.shape[0] for r in rows])
+        which = np.asarray(which, dtype=np.int64)
+        counts = np.bincount(which, minlength=len(rows)) if which.size else \
+            np.zeros(len(rows), dtype=np.int64)
+        if times.shape != which.shape or counts.size != len(rows) or \
+                any(c != r.shape[0] for c, r in zip(counts, rows)):
+            raise ValueError(f"rows: {[r.shape[0] for r in rows]} messages for "
+                             f"{times.size} times and {counts.tolist()} by which")
+        sizes = np.array([r.shape[1] for r in rows], dtype=np.int64)[which] if rows else \
+            np.zeros(0, dtype=np.int64)
+        if times.size and times.min() < 0:
+            raise ValueError(f"log_times_ns: negative time {int(times.min())}")
+        storage = getattr(self._writer, "storage", None)
+        if self._writer.compression_mode == CompressionMode.MESSAGE or not hasattr(
+                storage, "chunk"):
+            taken = [iter(r) for r in rows]
+            for t, k in zip(times.tolist(), which.tolist()):
+                self.write_raw(topic, msgtype, t, next(taken[k]).tobytes())
+            return
+        records = _message_records(connection.id, times, rows, which, sizes)
+        lengths = sizes + _RECORD_HEAD
+        ends = np.cumsum(lengths)
+        cid, limit, i, n = connection.id, 2**20, 0, times.size
+        while i < n:
+            chunk = storage.chunk
+            start = chunk.bio.tell()
+            base = int(ends[i - 1]) if i else 0
+            # the first message after which the chunk holds more than 1 MiB closes it
+            over = np.flatnonzero(start + ends[i:] - base > limit)
+            j = i + int(over[0]) + 1 if over.size else n
+            offsets = start + np.concatenate(([0], ends[i:j - 1] - base))
+            ts = times[i:j].tolist()
+            chunk.msgs[cid].extend(zip(ts, offsets.tolist()))
+            lo, hi = min(ts), max(ts)
+            chunk.message_start_time = min(lo, chunk.message_start_time)
+            chunk.message_end_time = max(hi, chunk.message_end_time)
+            storage.message_start_time = min(lo, storage.message_start_time)
+            storage.message_end_time = max(hi, storage.message_end_time)
+            storage.channel_stats[cid] += j - i
+            chunk.bio.write(records[base:int(ends[j - 1])].tobytes())
+            if chunk.bio.tell() > limit:
+                storage.close_chunk()
+            i = j
+        self._writer.counts[cid] += n
+        if n:
+            self._writer.min_timestamp = min(int(times.min()), self._writer.min_timestamp)
+            self._writer.max_timestamp = max(int(times.max()), self._writer.max_timestamp)
+        self.count += n
+
     def close(self):
         """Finish the bag and move it into place."""
         if self._writer is None:
@@ -134,6 +205,28 @@ class BagWriter:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _message_records(channel_id, times, rows, which, sizes):
+    """The MCAP Message records of the messages (``write_rows``' arguments), one uint8 array."""
+    n = times.size
+    lengths = sizes + _RECORD_HEAD
+    starts = np.concatenate(([0], np.cumsum(lengths)[:-1])) if n else np.zeros(0, np.int64)
+    out = np.zeros(int(lengths.sum()), dtype=np.uint8)
+    head = np.zeros((n, _RECORD_HEAD), dtype=np.uint8)
+    head[:, 0] = 0x05
+    head[:, 1:9] = (sizes + _RECORD_HEAD - 9).astype("<u8").view(np.uint8).reshape(n, 8)
+    head[:, 9:11] = np.frombuffer(int(channel_id).to_bytes(2, "little"), dtype=np.uint8)
+    stamp = times.astype("<u8").view(np.uint8).reshape(n, 8)
+    head[:, 15:23] = stamp          # log time
+    head[:, 23:31] = stamp          # publish time (rosbags writes the log time)
+    out[starts[:, None] + np.arange(_RECORD_HEAD)] = head
+    for k, r in enumerate(rows):
+        m, width = r.shape
+        if m:
+            at = starts[which == k] + _RECORD_HEAD
+            out[at[:, None] + np.arange(width)] = r
+    return out
 
 
 def remove_leftovers(path):

@@ -213,8 +213,8 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
         accept; otherwise, and with False, the streaming ``RollingWindStatistics``.
     bulk : bool, optional
         Apply the quiet stretches of the record in bulk (:mod:`cw_ros.batch.quiet`; default:
-        ``fast``).  Only with the one-pass statistics, nothing written (``out`` None) and
-        every policy with a raw table (risk); otherwise sample by sample.
+        ``fast``), their statistics messages written in bulk too.  Only with the one-pass
+        statistics and every policy with a raw table (risk); otherwise sample by sample.
 
     Returns
     -------
@@ -343,8 +343,7 @@ def analyze(bag, site_file, policies=(None,), out=None, settings=StatisticsSetti
                 add_sample(a, logs[j] * 1e-9, logs[j], t[j], u[j], d[j], g[j], None)
 
             quiet = _quiet_runs(site, scheduler, monitors.values(), tick, heartbeat, result,
-                                rows) if (fast if bulk is None else bulk) and writer is None \
-                else None
+                                rows, writer) if (fast if bulk is None else bulk) else None
             if quiet is not None:
                 quiet.run(exact)
                 result.bulk_samples = quiet.bulk_samples
@@ -496,11 +495,11 @@ def _scanned_records(bag, by_topic):
     return records, codes
 
 
-def _quiet_runs(site, scheduler, monitors, tick, heartbeat, result, rows):
+def _quiet_runs(site, scheduler, monitors, tick, heartbeat, result, rows, writer=None):
     """A :class:`~cw_ros.batch.quiet.QuietRuns` over the records, or None where it does not apply.
 
     It does not apply where some monitor lacks a raw table for an anemometer (a policy other
-    than risk, a site with sections) or the statistics fit the Weibull distribution (written).
+    than risk, a site with sections).  ``writer``: the analysis bag (None: nothing written).
     """
     monitors = list(monitors)
     for m in monitors:
@@ -512,12 +511,11 @@ def _quiet_runs(site, scheduler, monitors, tick, heartbeat, result, rows):
                     set(entry[0].certain) != set(site.class_names):
                 return None
     if [a.id for a in site.anemometers] != list(scheduler.statistics) or any(
-            not isinstance(s, RecordStatistics) or s._weibull
-            for s in scheduler.statistics.values()):
+            not isinstance(s, RecordStatistics) for s in scheduler.statistics.values()):
         return None
     order, local, log_times, _ = rows
     return QuietRuns(site, scheduler, monitors, tick, heartbeat, result, order, local,
-                     log_times)
+                     log_times, writer)
 
 
 def _raw_tables(site, scheduler, monitors):

@@ -29,10 +29,17 @@ builds it), the data time, the skip count, the deadline (``DecisionEngine.next_c
 the same candidates) and the speed limit of each class whose raw level was RESTRICTED, as the
 skipping monitor sets them.  The engine's other state does not change in a skip.
 
-Used only where every monitor has a raw table (risk policy), the statistics are one-pass
-(:class:`~cw_ros.wind.batch_statistics.RecordStatistics` without the Weibull fit) and nothing
-is written; ``analyze`` says so.  ``test/test_quiet_runs.py`` compares it with the sample-by-
-sample path on the shipped storm and on random records.
+With a ``writer`` (``analyze`` writing its analysis bag) the statistics messages of a quiet
+stretch are written too, at the log time of the sample that emitted each, as the exact path
+writes them: encoded from the record's arrays (:mod:`cw_ros.bags.statistics_cdr`), the Weibull
+fit of every emitted snapshot made in one pass (``RecordStatistics.weibull_at``) and the wind
+angle over the array (numpy's own loop, as the snapshot's call), appended in bulk
+(``BagWriter.write_rows``).  A quiet stretch holds no warning: a change is never quiet.
+
+Used only where every monitor has a raw table (risk policy) and the statistics are one-pass
+(:class:`~cw_ros.wind.batch_statistics.RecordStatistics`); ``analyze`` says so.
+``test/test_quiet_runs.py`` compares it with the sample-by-sample path on the shipped storm and
+on random records, and the files it writes with those of the per-sample path.
 """
 
 import math
@@ -40,9 +47,11 @@ import math
 import numpy as np
 from numba import njit
 
+from cw_ros.bags.statistics_cdr import encode_wind_statistics
 from cw_ros.messages import RESTRICTED, as_received, stamp_round_trip
-from cw_ros.wind.batch_statistics import MAX_GUST, MEAN
-from cw_ros.wind.statistics import QUALITY_STALE
+from cw_ros.wind.batch_statistics import (AMPLITUDE, DIRECTION, DURATION, GUST_FACTOR,
+                                          MAX_GUST, MEAN, RATE, STD, TI)
+from cw_ros.wind.statistics import QUALITY_STALE, wind_angle
 
 
 @njit(cache=True)
@@ -93,12 +102,14 @@ class QuietRuns:
         Each sample's index in its anemometer's record.
     log_times : ndarray of int64
         Each sample's log time, ns.
+    writer : BagWriter, optional
+        ``analyze``'s analysis bag: the statistics messages of the quiet stretches go there.
     """
 
     MIN_WIDTH, MAX_WIDTH, MAX_BACKOFF = 64, 1 << 15, 256
 
     def __init__(self, site, scheduler, monitors, tick, heartbeat, result, order, local,
-                 log_times):
+                 log_times, writer=None):
         self.site, self.scheduler, self.monitors = site, scheduler, list(monitors)
         self.tick, self.heartbeat, self.result = tick, heartbeat, result
         self.ids = [a.id for a in site.anemometers]
@@ -116,6 +127,12 @@ class QuietRuns:
         self.quality = np.full(n, QUALITY_STALE, dtype=np.int64)
         self.mean = np.full(n, math.nan)
         self.gust = np.full(n, math.nan)
+        self.writer = writer
+        self.shape = np.full(n, math.nan)      # the emitted snapshots' Weibull fit (written)
+        self.scale = np.full(n, math.nan)
+        # written: per anemometer the serialised statistics of all its emissions (about 110
+        # bytes each), and each emission's row in that matrix
+        self._messages, self._message_index = [], np.full(n, -1, dtype=np.int64)
         period = scheduler.period
         for k, stats in enumerate(self.stats):
             pos = np.flatnonzero(self.order == k)
@@ -128,9 +145,15 @@ class QuietRuns:
             self.quality[e] = stats.quality_at(rows, at[emit])
             self.mean[e] = _float32(out[rows, MEAN])
             self.gust[e] = _float32(out[rows, MAX_GUST])
+            if writer is not None and stats._weibull:
+                self.shape[e], self.scale[e] = stats.weibull_at(rows)
         self.stamp = np.where(self.emit, stamp_round_trip(np.where(self.emit, self.at, 0.0)),
                               math.nan)
         self.row = np.where(self.emit, self.local - 1, -1)
+        for k in range(len(self.stats) if writer is not None else 0):
+            e = np.flatnonzero(self.emit & (self.order == k))
+            self._message_index[e] = np.arange(e.size)
+            self._messages.append(self._encode(k, e))
         self.stale_stats = np.array([s.stale_after for s in self.stats])
         self.stale_site = np.array([a.stale_after for a in self.anemometers])
         self.classes = [c.name for c in site.classes]
@@ -361,13 +384,16 @@ class QuietRuns:
         series["mean_speed"].extend(self.mean[g].tolist())
         series["max_gust"].extend(self.gust[g].tolist())
         series["anemometer"].extend(self.ids[k] for k in ks[pe].tolist())
+        if self.writer is not None:
+            self._write(g, ks[pe])
         newest = {}
         for k in range(len(self.ids)):
             mine_e = np.flatnonzero(ks[pe] == k)
             if mine_e.size:
                 gi = int(g[mine_e[-1]])
                 stats = self.stats[k]
-                snap = stats.snapshot_at(int(self.row[gi]), float(self.at[gi]))
+                snap = stats.snapshot_at(int(self.row[gi]), float(self.at[gi]),
+                                         float(self.shape[gi]), float(self.scale[gi]))
                 newest[self.ids[k]] = (as_received(snap, float(self.at[gi])), int(self.row[gi]))
         data_now = float(dn[-1])
         for m in self.monitors:
@@ -384,3 +410,22 @@ class QuietRuns:
             states = m.engine._states
             for name, limits in best_limit.items():   # RESTRICTED at every one of them
                 states[name].speed_limit = float(limits[-1])
+
+    def _encode(self, k, e):
+        """The serialised statistics messages of anemometer ``k``'s emissions ``e`` (positions)."""
+        stats = self.stats[k]
+        rows = self.row[e]
+        out = stats.rows()[rows]
+        floats = np.column_stack((
+            out[:, MEAN], out[:, STD], out[:, TI], out[:, MAX_GUST], out[:, GUST_FACTOR],
+            out[:, DIRECTION], wind_angle(out[:, DIRECTION], stats.bearing),
+            self.shape[e], self.scale[e], out[:, RATE], out[:, DURATION], out[:, AMPLITUDE]))
+        return encode_wind_statistics(self.site.site_id, self.ids[k], self.at[e],
+                                      self.quality[e], stats.window, stats._count[rows],
+                                      np.zeros(e.size, dtype=np.int64), floats)
+
+    def _write(self, g, ks):
+        """The statistics messages of the emissions at positions ``g`` (anemometers ``ks``)."""
+        matrices = [m[self._message_index[g[ks == k]]] for k, m in enumerate(self._messages)]
+        self.writer.write_rows("/wind_statistics", "cw_msgs/msg/WindStatistics",
+                               self.log_times[g], matrices, ks)

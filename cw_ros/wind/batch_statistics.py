@@ -19,8 +19,8 @@ compares every field of every snapshot on the shipped storm and on random record
 dropouts, averaged 10-min reports and calms).  Two fields are left to the Python side to keep
 their numpy evaluation order: ``wind_angle`` (numpy's ``arctan2``/``sin``/``cos``, computed per
 snapshot by the same :func:`~cw_ros.wind.statistics.wind_angle` call) and the Weibull fit of
-the 24-h histogram (the same ``_weibull_mle`` on the same counts; only computed when asked for,
-since no decision reads it).
+the 24-h histogram (the same compiled fit on the same counts at the same refit samples,
+:func:`~cw_ros.wind.weibull.window_fits`; only when asked for, since no decision reads it).
 
 Validity.  Only records in which every sample would be accepted: finite stamps strictly
 increasing, speeds finite in ``[0, max_speed]``, directions NaN or in ``[0, 2 pi)``, gusts NaN
@@ -38,7 +38,7 @@ from cw_ros.wind.rolling import (INTERVAL_BASE, INTERVAL_BINS_PER_OCTAVE, INTERV
                                  interval_bin_centre)
 from cw_ros.wind.statistics import (MAX_PLAUSIBLE_SPEED, QUALITY_DEGRADED, QUALITY_OK,
                                     QUALITY_STALE, WindSnapshot, wind_angle)
-from cw_ros.wind.weibull import ZERO_SPEED_REPLACEMENT, _weibull_mle
+from cw_ros.wind.weibull import window_fits
 
 # columns of the per-sample output of record_statistics
 (MEAN, STD, TI, MAX_GUST, GUST_FACTOR, DIRECTION, RATE, DURATION, AMPLITUDE,
@@ -395,9 +395,17 @@ class RecordStatistics:
             weibull_window=like.weibull_window, gust_window=like.gust_window,
             speed_resolution=self._resolution, max_speed=like.max_speed)
         self._weibull = weibull
-        self._counts = np.zeros(like._hist.nbins, dtype=np.int64)
-        self._span = (0, 0)       # samples [lo, hi) in self._counts
-        self._fit = (-1, (math.nan, math.nan))
+        self.weibull_refit = like.weibull_refit
+        self._refit_rows = np.zeros(0, dtype=np.int64)
+        self._refits = (np.zeros(0), np.zeros(0))
+        if weibull and self._t.size:
+            # RollingWindStatistics.weibull: a fit at the first sample of each refit interval
+            interval = np.floor(self._t / like.weibull_refit)
+            self._refit_rows = np.flatnonzero(np.concatenate(
+                ([True], interval[1:] != interval[:-1])))
+            self._refits = window_fits(self._hist_bin, self._hist_lo, self._refit_rows,
+                                       like._hist.nbins, self._resolution,
+                                       self.weibull_min_samples)
         self._angle = (math.nan, math.nan)   # (direction, wind angle) of the last snapshot
         self._i = -1
         self.last_row = -1
@@ -420,27 +428,25 @@ class RecordStatistics:
         raise ValueError(f"frame_id: {frame_id!r} in a record checked to carry {expected!r}")
 
     def weibull(self):
-        """Weibull ``(shape, scale)`` of the 24-h histogram after the current sample."""
-        i = self._i
-        if self._fit[0] == i:
-            return self._fit[1]
-        fit = (math.nan, math.nan)
-        if i >= 0 and i + 1 - self._hist_lo[i] >= self.weibull_min_samples:
-            lo, hi = self._span
-            new_lo, new_hi = int(self._hist_lo[i]), i + 1
-            if new_lo >= hi:
-                self._counts[:] = 0
-                lo = hi = new_lo
-            counts = self._counts
-            np.add.at(counts, self._hist_bin[hi:new_hi], 1)
-            np.subtract.at(counts, self._hist_bin[lo:new_lo], 1)
-            self._span = (new_lo, new_hi)
-            nonzero = np.flatnonzero(counts)   # RollingHistogram.fit
-            values = nonzero * self._resolution
-            values[values == 0.0] = ZERO_SPEED_REPLACEMENT
-            fit = _weibull_mle(values, counts[nonzero])
-        self._fit = (i, fit)
-        return fit
+        """Weibull ``(shape, scale)`` after the current sample, as ``RollingWindStatistics``'."""
+        shape, scale = self.weibull_at(np.array([self._i]))
+        return float(shape[0]), float(scale[0])
+
+    def weibull_at(self, rows):
+        """Weibull ``(shape, scale)`` arrays after each of ``rows`` (-1: before any sample).
+
+        The fit of the last refit interval's first sample at or before each row (the fits
+        are made once, when the record is read).
+        """
+        rows = np.asarray(rows, dtype=np.int64)
+        at = np.searchsorted(self._refit_rows, rows, side="right") - 1
+        found = (rows >= 0) & (at >= 0)
+        at = np.maximum(at, 0)
+        shape, scale = self._refits
+        nan = np.full(rows.shape, math.nan)
+        if not shape.size:
+            return nan, nan.copy()
+        return np.where(found, shape[at], nan), np.where(found, scale[at], nan)
 
     def snapshot(self, now=None):
         """The :class:`~cw_ros.wind.statistics.WindSnapshot` after the current sample."""

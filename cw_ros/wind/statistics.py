@@ -35,7 +35,6 @@ Definitions (the tests recompute each of them slowly from the raw samples):
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
@@ -54,14 +53,6 @@ REJECTION_REASONS = (
     "speed_invalid", "speed_negative", "speed_implausible", "direction_out_of_range",
     "gust_invalid", "frame_id_mismatch",
 )
-
-
-class _WeibullCache(NamedTuple):
-    """The last Weibull fit and the histogram version it was made from."""
-
-    version: int
-    shape: float
-    scale: float
 
 
 @dataclass(frozen=True)
@@ -118,6 +109,10 @@ def wind_angle(direction_from, bearing):
     return np.arctan2(np.cos(delta), np.sin(delta))
 
 
+#: s of sample time between refits of the Weibull distribution (RollingWindStatistics.weibull)
+WEIBULL_REFIT = 60.0
+
+
 class RollingWindStatistics:
     """Rolling statistics of one anemometer; amortised O(1) per sample for any window length.
 
@@ -155,6 +150,9 @@ class RollingWindStatistics:
     weibull_min_samples : int
         Weibull parameters are NaN below this many samples (default 100; the MLE of ``k``
         has a relative standard error of about ``0.78 / sqrt(n)``).
+    weibull_refit : float
+        The Weibull fit is refreshed at the first sample of each interval of this many seconds
+        of sample time (default 60 s; :meth:`weibull`).
 
     Notes
     -----
@@ -179,8 +177,9 @@ class RollingWindStatistics:
     def __init__(self, window=600.0, weibull_window=86400.0, gust_window=3.0, *,
                  bearing=math.nan, stale_after=10.0, future_tolerance=1.0,
                  speed_resolution=0.01, max_speed=MAX_PLAUSIBLE_SPEED, min_coverage=0.5,
-                 max_rejection_share=0.2, weibull_min_samples=100):
+                 max_rejection_share=0.2, weibull_min_samples=100, weibull_refit=WEIBULL_REFIT):
         for name, value in (("window", window), ("weibull_window", weibull_window),
+                            ("weibull_refit", weibull_refit),
                             ("gust_window", gust_window), ("stale_after", stale_after),
                             ("speed_resolution", speed_resolution), ("max_speed", max_speed)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -208,6 +207,7 @@ class RollingWindStatistics:
         self.min_coverage = float(min_coverage)
         self.max_rejection_share = float(max_rejection_share)
         self.weibull_min_samples = weibull_min_samples
+        self.weibull_refit = float(weibull_refit)
 
         self._win = deque()            # Sample entries of the averaging window, oldest first
         self._evictions = 0            # evictions since the running sums were last re-summed
@@ -219,7 +219,8 @@ class RollingWindStatistics:
         self._crossings = CrossingsAndGusts()
         self._hist = RollingHistogram(self.weibull_window, float(speed_resolution),
                                        self.max_speed)
-        self._fit_cache = _WeibullCache(-1, math.nan, math.nan)
+        self._refit_interval = None     # index of the weibull_refit interval of the last fit
+        self._weibull = (math.nan, math.nan)
         self._rejections = RejectionLog(self.window, REJECTION_REASONS)
         self.stamp = math.nan
 
@@ -330,6 +331,11 @@ class RollingWindStatistics:
         self._coverage.add(entry)
         self._crossings.add(t, deviation, entry.pair_dt > 0.0, cutoff)
         self._hist.add(t, u)
+        interval = math.floor(t / self.weibull_refit)
+        if interval != self._refit_interval:   # the first sample of an interval: refit
+            self._refit_interval = interval
+            self._weibull = (self._hist.fit() if len(self._hist) >= self.weibull_min_samples
+                             else (math.nan, math.nan))
 
     def _evict(self, cutoff):
         win = self._win
@@ -359,15 +365,13 @@ class RollingWindStatistics:
     def weibull(self):
         """Weibull ``(shape, scale)`` over ``weibull_window`` (eq. 2.18-2.19); NaN if too few.
 
-        The fit of the window's histogram is cached until a sample arrives, so its cost
-        (a few Newton steps over the occupied bins) is paid per snapshot, not per sample.
+        The fit of the window's histogram right after the first accepted sample of the current
+        ``weibull_refit`` interval of sample time (``floor(t / weibull_refit)``): a day's
+        distribution does not move in a minute, and a refit per snapshot cost more than every
+        other statistic together.  A function of the record alone, so the batch analysis
+        (``RecordStatistics``) reports the same fits.
         """
-        version = self._hist.version
-        if self._fit_cache.version != version:
-            shape, scale = (self._hist.fit() if len(self._hist) >= self.weibull_min_samples
-                            else (math.nan, math.nan))
-            self._fit_cache = _WeibullCache(version, shape, scale)
-        return self._fit_cache.shape, self._fit_cache.scale
+        return self._weibull
 
     def quality(self, now=None):
         """0 OK, 1 DEGRADED (thin window or many rejections), 2 STALE (no recent sample)."""

@@ -5,88 +5,167 @@
 - :class:`RollingHistogram`: the speeds of a trailing time window as a histogram at the
   sensor's resolution, kept in O(1) per sample, and its fit -- what
   :class:`cw_ros.wind.statistics.RollingWindStatistics` reports as ``weibull_shape`` and
-  ``weibull_scale`` over its 24-h window.
+  ``weibull_scale`` over its 24-h window;
+- :func:`window_fits`: the same fits along a whole record at given samples (the batch
+  analysis), carrying the histogram from one to the next.
 
-Zero speeds are replaced by 0.001 m/s before logarithms are taken (section 2.2).
+All of them solve eq. 2.18-2.19 in one compiled loop (:func:`_weibull_mle`), so the live
+statistics and the batch analysis give the same bits.  Zero speeds are replaced by 0.001 m/s before logarithms are taken (section 2.2).
 """
 
 import math
 
 import numpy as np
-from scipy import optimize
+from numba import njit
 
 ZERO_SPEED_REPLACEMENT = 0.001  # m/s; zero speeds are replaced by this before ln (section 2.2)
 
 
-def _weibull_mle(values, counts):
+_NEWTON_XTOL = 1e-13       # step below which Newton's iteration has converged, shape units
+_NEWTON_MAXITER = 100
+_BISECTION_XTOL = 1e-14
+
+
+@njit(cache=True)
+def _eq_2_18(k, counts, centred, top):
+    """``g(k) = 1/k - sum w l / sum w`` (eq. 2.18) and ``g'(k)``, weights ``w = c u^k``."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for j in range(centred.size):
+        w = counts[j] * math.exp(k * (centred[j] - top))
+        s0 += w
+        s1 += w * centred[j]
+        s2 += w * centred[j] * centred[j]
+    m1 = s1 / s0
+    m2 = s2 / s0
+    return 1.0 / k - m1, -1.0 / (k * k) - (m2 - m1 * m1)
+
+
+@njit(cache=True)
+def _weibull_mle(values, counts, maxiter=_NEWTON_MAXITER):
     """Weibull MLE (eq. 2.18-2.19) from distinct positive values and their counts.
 
     Newton's method on eq. 2.18 written as ``g(k) = 1/k - sum w l / sum w = 0`` with
     ``l = ln u - mean(ln u)`` and weights ``w = c u^k`` (scaled by the largest value so that
-    ``u^k`` cannot overflow).  ``g`` falls strictly, so the root is unique; Brent's method on a
-    bracket takes over if Newton fails.  Returns ``(nan, nan)`` for fewer than two distinct values.
+    ``u^k`` cannot overflow), from the moment estimate ``k0 = pi / (std(ln u) sqrt 6)``; it
+    stops when a step moves less than 1e-13.  ``g`` falls strictly, so the root is unique;
+    bisection on a bracket takes over where Newton does not converge in ``maxiter`` steps.
+    Returns ``(nan, nan)`` for fewer than two distinct values.
+
+    One compiled loop for the live statistics and the batch analysis alike, so the two give
+    the same bits.
     """
-    counts = np.asarray(counts, dtype=float)
-    n = counts.sum()
-    if values.size < 2 or n < 2:
+    m = values.size
+    n = 0.0
+    for j in range(m):
+        n += counts[j]
+    if m < 2 or n < 2:
         return math.nan, math.nan
     ln_u = np.log(values)
-    mean_ln = float(np.dot(counts, ln_u) / n)
+    s = 0.0
+    for j in range(m):
+        s += counts[j] * ln_u[j]
+    mean_ln = s / n
     centred = ln_u - mean_ln
     top = centred.max()
-    var_ln = float(np.dot(counts, centred * centred) / n)
-    if var_ln <= 0.0:
+    s = 0.0
+    for j in range(m):
+        s += counts[j] * centred[j] * centred[j]
+    var_ln = s / n
+    if not var_ln > 0.0:
         return math.nan, math.nan
-
-    def g(k):
-        w = counts * np.exp(k * (centred - top))
-        s0 = w.sum()
-        m1 = np.dot(w, centred) / s0
-        m2 = np.dot(w, centred * centred) / s0
-        return 1.0 / k - m1, -1.0 / (k * k) - (m2 - m1 * m1)
-
     k0 = math.pi / math.sqrt(6.0 * var_ln)  # std of ln u is pi / (k sqrt 6) for a Weibull
-    try:
-        k = newton(g, k0, xtol=1e-13, maxiter=100)
-        k = k if k > 0 else math.nan
-    except (ArithmeticError, RuntimeError):
-        k = math.nan
-    if not math.isfinite(k):
-        lo, hi = k0, k0
-        while g(lo)[0] < 0:
-            lo /= 2.0
-        while g(hi)[0] > 0:
-            hi *= 2.0
-        k = optimize.brentq(lambda x: g(x)[0], lo, hi, xtol=1e-14, rtol=4 * np.finfo(float).eps)
-    # eq. 2.19, b = (mean u^k)^(1/k), computed as exp(mean_ln + top + ln(mean x^k) / k)
-    w = np.dot(counts, np.exp(k * (centred - top))) / n
-    b = math.exp(mean_ln + top + math.log(w) / k)
-    return float(k), float(b)
-
-
-def newton(g, x0, xtol, maxiter):
-    """The root of ``g`` by Newton's method, iterated exactly as scipy's ``root_scalar``.
-
-    ``root_scalar(g, x0=x0, fprime=True, method="newton", xtol=xtol, maxiter=maxiter)``;
-    NaN where that call reports no convergence.  ``g(x)`` returns ``(f(x), f'(x))``.  The
-    same iterates in the same floating-point operations, so the root is bit-identical to
-    scipy's (a test compares them), without the ~0.3 ms of wrapper overhead per call that
-    made the Weibull refit the largest cost of a statistics snapshot.  Stops when ``f == 0``
-    (root ``x``), when ``f' == 0`` (no convergence), or when a step moves less than ``xtol``
-    (scipy's ``np.isclose(x_new, x, rtol=0, atol=xtol)``; root ``x_new``).
-    """
-    p0 = float(x0)
+    k = math.nan
+    p0 = k0
     for _ in range(maxiter):
-        f, fprime = g(p0)
-        if f == 0:
-            return p0
-        if fprime == 0:
-            return math.nan
+        f, fprime = _eq_2_18(p0, counts, centred, top)
+        if f == 0.0:
+            k = p0
+            break
+        if fprime == 0.0:
+            break
         p = p0 - f / fprime
-        if p == p0 or abs(p - p0) <= xtol:   # np.isclose also calls equal infinities close
-            return float(p)
+        if abs(p - p0) <= _NEWTON_XTOL:
+            k = p
+            break
+        if not (p > 0.0 and math.isfinite(p)):
+            break
         p0 = p
-    return math.nan
+    if not (math.isfinite(k) and k > 0.0):
+        lo, hi = k0, k0
+        while _eq_2_18(lo, counts, centred, top)[0] < 0.0:
+            lo *= 0.5
+        while _eq_2_18(hi, counts, centred, top)[0] > 0.0:
+            hi *= 2.0
+        while hi - lo > _BISECTION_XTOL + 4e-16 * hi:
+            mid = 0.5 * (lo + hi)
+            if _eq_2_18(mid, counts, centred, top)[0] > 0.0:
+                lo = mid
+            else:
+                hi = mid
+        k = 0.5 * (lo + hi)
+    # eq. 2.19, b = (mean u^k)^(1/k), computed as exp(mean_ln + top + ln(mean x^k) / k)
+    s = 0.0
+    for j in range(m):
+        s += counts[j] * math.exp(k * (centred[j] - top))
+    b = math.exp(mean_ln + top + math.log(s / n) / k)
+    return k, b
+
+
+@njit(cache=True)
+def histogram_fit(counts, resolution):
+    """Weibull ``(shape, scale)`` of a speed histogram whose bin ``j`` holds ``j * resolution``.
+
+    Empty bins are dropped; the zero-speed bin stands for 0.001 m/s (section 2.2).
+    """
+    m = 0
+    for j in range(counts.size):
+        if counts[j] > 0:
+            m += 1
+    values = np.empty(m)
+    weights = np.empty(m)
+    i = 0
+    for j in range(counts.size):
+        if counts[j] > 0:
+            v = j * resolution
+            values[i] = v if v != 0.0 else ZERO_SPEED_REPLACEMENT
+            weights[i] = counts[j]
+            i += 1
+    return _weibull_mle(values, weights)
+
+
+@njit(cache=True)
+def window_fits(bins, first, rows, nbins, resolution, min_samples):
+    """Weibull fits of a record's trailing-window histograms after each of ``rows``.
+
+    ``bins[i]``: sample ``i``'s histogram bin; ``first[i]``: the first sample still in the
+    window after sample ``i``; ``rows``: ascending, ``-1`` for none.  The histogram is carried
+    from row to row (samples added and evicted), so the cost is one pass over the record plus
+    one fit per row; NaN where the window holds fewer than ``min_samples`` samples.
+    """
+    counts = np.zeros(nbins, dtype=np.int64)
+    shape = np.full(rows.size, math.nan)
+    scale = np.full(rows.size, math.nan)
+    lo = 0
+    hi = 0
+    for r in range(rows.size):
+        i = rows[r]
+        if i < 0:
+            continue
+        new_lo, new_hi = first[i], i + 1
+        if new_lo >= hi:
+            counts[:] = 0
+            lo = new_lo
+            hi = new_lo
+        for j in range(hi, new_hi):
+            counts[bins[j]] += 1
+        for j in range(lo, new_lo):
+            counts[bins[j]] -= 1
+        lo, hi = new_lo, new_hi
+        if new_hi - new_lo >= min_samples:
+            shape[r], scale[r] = histogram_fit(counts, resolution)
+    return shape, scale
 
 
 def weibull_fit(speeds):
@@ -133,7 +212,7 @@ def weibull_fit(speeds):
     values, counts = np.unique(u, return_counts=True)
     if values.size < 2:
         raise ValueError(f"speeds: need at least two distinct values, got {values.size}")
-    return _weibull_mle(values, counts)
+    return _weibull_mle(values, counts.astype(float))
 
 
 class RollingHistogram:
@@ -154,7 +233,6 @@ class RollingHistogram:
         self._bin = np.empty(1024, dtype=dtype)
         self._head = 0  # index of the oldest sample in the ring
         self._size = 0
-        self.version = 0  # changes whenever the histogram does
 
     def add(self, t, speed):
         """Add a speed measured at ``t`` and evict the samples older than the window."""
@@ -172,7 +250,6 @@ class RollingHistogram:
             self.counts[self._bin[self._head]] -= 1
             self._head = (self._head + 1) % cap
             self._size -= 1
-        self.version += 1
 
     def _grow(self):
         order = (self._head + np.arange(self._size)) % self._t.size
@@ -189,7 +266,4 @@ class RollingHistogram:
 
     def fit(self):
         """Weibull ``(shape, scale)`` of the window's histogram (eq. 2.18-2.19)."""
-        nonzero = np.flatnonzero(self.counts)
-        values = nonzero * self.resolution
-        values[values == 0.0] = ZERO_SPEED_REPLACEMENT  # section 2.2
-        return _weibull_mle(values, self.counts[nonzero])
+        return histogram_fit(self.counts, self.resolution)
