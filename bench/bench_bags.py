@@ -139,10 +139,13 @@ def archive(years=2.0):
         t_read, n = best_of(3, lambda: sum(1 for _ in read_messages(bag)))
         t_an, result = best_of(1, lambda: analyze(bag, pathlib.Path(tmp) / "site.yaml",
                                                    plot=False))
+        t_out, _ = best_of(1, lambda: analyze(bag, pathlib.Path(tmp) / "site.yaml",
+                                              plot=False, out=pathlib.Path(tmp) / "out"))
     print(f"\n10-min archive of {years:g} years ({n} samples, max mean "
           f"{u.max():.1f} m/s), site demo_viaduct with one 10-min station:")
     print(f"  read {n / t_read:10.0f} samples/s; analyze {n / t_an:8.0f} samples/s "
-          f"({t_an:.1f} s in all, ratio {t_read / t_an:.3f}); "
+          f"({t_an:.1f} s in all, ratio {t_read / t_an:.3f}; writing analysis bag + "
+          f"timeline {t_out:.1f} s); "
           f"{sum(len(c) for c in result.changes.values())} level changes; "
           f"{result.evaluations['risk']}")
 

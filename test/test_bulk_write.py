@@ -15,7 +15,7 @@ from mcap.reader import make_reader
 
 from cw_ros.bags.statistics_cdr import FLOAT_FIELDS, encode_wind_statistics
 from cw_ros.bags.types import to_rosbags, typestore
-from cw_ros.bags.writer import BagWriter
+from cw_ros.bags.writer import BagWriter, _close_chunk
 from cw_ros.messages import STATISTICS_FIELDS, statistics_fields
 from cw_ros.wind.statistics import WindSnapshot
 
@@ -105,3 +105,22 @@ def test_write_rows_refuses_mismatched_arguments(tmp_path):
             writer.write_rows("/s", STATS, [-1, 2, 3], [rows])
         with pytest.raises(ValueError, match="matrices"):
             writer.write_rows("/s", STATS, [1], [np.zeros(40, dtype=np.uint8)])
+
+
+def test_close_chunk_writes_what_rosbags_close_chunk_writes(tmp_path):
+    # two channels in one chunk, closed by rosbags in one bag and by the writer in the other
+    sample = b"\x00\x01\x00\x00" + bytes(24)
+    paths = []
+    for mode in ("rosbags", "ours"):
+        rng = np.random.default_rng(9)
+        path = tmp_path / mode / "bag"
+        with BagWriter(path) as writer:
+            for i in range(3000):
+                data = rng.integers(0, 256, 60, dtype=np.uint8).tobytes() if i % 3 else sample
+                writer.write_raw("/s" if i % 3 else "/other", STATS, 1000 * i + 7, data)
+                if i in (1000, 2500):
+                    storage = writer._writer.storage
+                    storage.close_chunk() if mode == "rosbags" else _close_chunk(storage)
+        paths.append(path)
+    for name in ("bag.mcap", "metadata.yaml"):
+        assert (paths[0] / name).read_bytes() == (paths[1] / name).read_bytes(), name

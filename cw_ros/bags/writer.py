@@ -9,7 +9,9 @@
   named ``*.mcap.part`` and renamed when complete.  Both open in Foxglove and ``ros2 bag``.
 """
 
+import collections
 import datetime
+import io
 import logging
 import os
 import pathlib
@@ -21,6 +23,8 @@ from mcap.writer import CompressionType, Writer as McapWriter
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.storage_mcap import (PendingChunk, write_record, write_string,
+                                          write_uint16, write_uint32, write_uint64)
 from rosbags.rosbag2.writer import CompressionMode
 
 from cw_ros.bags.types import to_rosbags, typestore
@@ -92,7 +96,7 @@ class BagWriter:
         storage = getattr(self._writer, "storage", None)
         if storage is None or not storage.chunk.msgs:
             return
-        storage.close_chunk()
+        _close_chunk(storage)
         storage.bio.flush()
 
     def add_topic(self, topic, msgtype, topic_qos=None):
@@ -176,7 +180,7 @@ class BagWriter:
             storage.channel_stats[cid] += j - i
             chunk.bio.write(records[base:int(ends[j - 1])].tobytes())
             if chunk.bio.tell() > limit:
-                storage.close_chunk()
+                _close_chunk(storage)
             i = j
         self._writer.counts[cid] += n
         if n:
@@ -188,6 +192,9 @@ class BagWriter:
         """Finish the bag and move it into place."""
         if self._writer is None:
             return
+        storage = getattr(self._writer, "storage", None)
+        if hasattr(storage, "chunk") and storage.chunk.bio.tell():
+            _close_chunk(storage)
         self._writer.close()
         self._writer = None
         # rosbags names the storage file after the folder; keep that name at the target
@@ -205,6 +212,51 @@ class BagWriter:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _close_chunk(storage):
+    """The pinned rosbags 0.11.9 MCAP storage's ``close_chunk``, its Message Index in one piece.
+
+    Byte for byte what ``storage.close_chunk()`` writes (the Chunk record, a Message Index
+    record per channel, the Chunk Index kept for the summary, a new pending chunk); rosbags
+    writes each index entry with two Python calls, ~1 us per message of the chunk.
+    """
+    chunk = storage.chunk
+    rec = io.BytesIO()
+    write_uint64(rec, chunk.message_start_time)
+    write_uint64(rec, chunk.message_end_time)
+    write_uint64(rec, chunk.bio.tell())
+    write_uint32(rec, 0)
+    compressed = storage.compressor(chunk.bio.getvalue())
+    write_string(rec, storage.compression)
+    write_uint64(rec, len(compressed))
+    rec.write(compressed)
+    chunk_start = storage.bio.tell()
+    write_record(storage.bio, 0x06, rec)
+    chunk_end = storage.bio.tell()
+    offsets = []
+    for cid, msgs in chunk.msgs.items():
+        offsets.append((cid, storage.bio.tell()))
+        rec = io.BytesIO()
+        write_uint16(rec, cid)
+        write_uint32(rec, len(msgs) * 16)
+        rec.write(np.array(msgs, dtype="<u8").reshape(-1, 2).tobytes())   # (log time, offset)
+        write_record(storage.bio, 0x07, rec)
+    rec = io.BytesIO()
+    write_uint64(rec, chunk.message_start_time)
+    write_uint64(rec, chunk.message_end_time)
+    write_uint64(rec, chunk_start)
+    write_uint64(rec, chunk_end - chunk_start)
+    write_uint32(rec, len(offsets) * 10)
+    for cid, offset in offsets:
+        write_uint16(rec, cid)
+        write_uint64(rec, offset)
+    write_uint64(rec, storage.bio.tell() - chunk_end)
+    write_string(rec, storage.compression)
+    write_uint64(rec, len(compressed))
+    write_uint64(rec, chunk.bio.tell())
+    storage.chunks.append(rec)
+    storage.chunk = PendingChunk(2**63 - 1, 0, io.BytesIO(), collections.defaultdict(list))
 
 
 def _message_records(channel_id, times, rows, which, sizes):

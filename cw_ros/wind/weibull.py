@@ -10,7 +10,8 @@
   analysis), carrying the histogram from one to the next.
 
 All of them solve eq. 2.18-2.19 in one compiled loop (:func:`_weibull_mle`), so the live
-statistics and the batch analysis give the same bits.  Zero speeds are replaced by 0.001 m/s before logarithms are taken (section 2.2).
+statistics and the batch analysis give the same bits.  Zero speeds are replaced by 0.001 m/s
+before logarithms are taken (section 2.2).
 """
 
 import math
