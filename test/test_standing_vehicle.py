@@ -99,22 +99,26 @@ def test_standing_vehicle_is_not_steered_and_has_speed_zero():
         road_vehicle.simulate(veh, 5.0, 0.9, 0.0, _steady(10.0), DT_IN, 10.0, standing=True)
 
 
-def test_standing_grid_point_uses_the_standing_model_and_the_trailer_has_none():
+def test_standing_grid_point_uses_the_standing_model_for_every_road_class():
     ls = GustLimitState(MODELS["car"], 30.0, 0.0, np.deg2rad(60.0), 0.9)
     assert ls.standing and ls.speed == 0.0 and not ls.driver.enabled
     assert ls.dt == road_vehicle.DEFAULT_STEP
     moving = GustLimitState(MODELS["car"], 30.0, 20 / 3.6, np.deg2rad(60.0), 0.9)
     assert not moving.standing and moving.driver.enabled and moving.dt < road_vehicle.DEFAULT_STEP
-    with pytest.raises(ValueError, match="standing"):
-        GustLimitState(MODELS["car_light_trailer"], 30.0, 0.0, 0.0, 0.9)
+    held = GustLimitState(MODELS["car_light_trailer"], 30.0, 0.0, 0.0, 0.9)
+    assert held.standing and held.speed == 0.0 and not held.driver.enabled
+    assert held.dt == car_trailer.DEFAULT_STEP
+    x = held.variables.to_physical(np.zeros((3, held.variables.dim)))   # the median point
+    perf, _ = held.simulate(x)
+    assert perf.shape == (3, len(car_trailer.PERFORMANCE)) and np.all(perf[:, 3] == 0.0)
 
 
-def test_default_grid_of_the_trailers_starts_where_they_drive_and_versions_are_per_kind():
+def test_default_grid_starts_standing_for_every_road_class_and_versions_are_per_kind():
     from cw_ros.surfaces import dynamic
     road = dynamic.preset_for(CATALOGUE["car"], "default")["vehicle_speed"]
     trailer = dynamic.preset_for(CATALOGUE["car_light_trailer"], "default")["vehicle_speed"]
-    assert road[0] == 0.0 and trailer[0] == pytest.approx(20 / 3.6)
-    np.testing.assert_array_equal(trailer, road[1:])
+    assert road[0] == 0.0
+    np.testing.assert_array_equal(trailer, road)
     assert dynamic.model_version("road") != dynamic.model_version("rail")
 
 

@@ -115,7 +115,7 @@ from cw_ros.reliability.form import form
 from cw_ros.reliability.line_sampling import line_sampling
 from cw_ros.reliability.result import generalised_beta
 from cw_ros.reliability.subset_simulation import subset_simulation
-from cw_ros.surfaces.limit_state import (RAIL_TRACKS, V_MIN, GustLimitState,
+from cw_ros.surfaces.limit_state import (RAIL_TRACKS, GustLimitState,
                                          RailGustLimitState)
 from cw_ros.surfaces.recording import SampleRecorder
 from cw_ros.surfaces.scheduling import run_columns
@@ -125,7 +125,10 @@ from cw_ros.vehicles.road_vehicle import FRICTION
 # wind from the outer side loads its own side (0.1 read the leeward wheels there); subset
 # simulation stops at the floor.  Road 0.3: the integration step by the rule of
 # cw_ros.vehicles.integration_step (0.2 ran 2 ms at every speed, unstable with the driver below
-# about 40 km/h) and the braked standing vehicle at v0 = 0 (0.2: driving at 1 m/s).
+# about 40 km/h) and the braked standing vehicle at v0 = 0 (0.2: driving at 1 m/s); the car
+# with trailer's held form came after 0.3's truck, van, car and bus were built, and changes no
+# number of theirs (nor of a driving combination: test_car_trailer); no trailer was built
+# before it, so it keeps 0.3.
 MODEL_VERSIONS = {"road": "0.3", "rail": "0.2"}
 HANDOVER_FRACTION = 0.3   # lines with several crossings above which subset simulation takes over
 SKIP_BELOW = 1e-10        # P_G below which smaller u0 are bounded by monotonicity (module notes)
@@ -250,20 +253,11 @@ def model_version(kind):
 
 
 def preset_for(vehicle, name):
-    """The grid and settings of preset ``name`` for a catalogue vehicle (road or rail).
-
-    A car with a trailer has no standing model (``GustLimitState``): its grid starts at the
-    preset's first speed of at least ``V_MIN``, and the surface's out-of-grid rule (the
-    maximum over the v0 axis) covers the slower speeds.
-    """
+    """The grid and settings of preset ``name`` for a catalogue vehicle (road or rail)."""
     presets = RAIL_PRESETS if vehicle.kind == "rail" else PRESETS
     if name not in presets:
         raise ValueError(f"unknown preset {name!r}; known: {', '.join(presets)}")
-    preset = presets[name]
-    if vehicle.kind == "road" and vehicle.exposed_unit == "trailer":
-        v0 = preset["vehicle_speed"]
-        preset = dict(preset, vehicle_speed=v0[v0 >= V_MIN])
-    return preset
+    return presets[name]
 
 
 def make_limit_state(kind, model, u0, v0, alpha, condition, roughness_length, settings,
@@ -833,7 +827,8 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
         **({} if rail else {
             "standing": "v0 below the floor: the braked standing vehicle (road_vehicle, "
                         "Standing vehicle: held by its tyres until an axle slides, no "
-                        "driver); none for the car with trailer",
+                        "driver; car_trailer, Standing: the axles' split by the tyres' "
+                        "lateral compliance)",
             "integration_step": "RK4, road_vehicle.integration_step at each point's slowest "
                                 "speed (cw_ros.vehicles.integration_step: 2 ms where stable, "
                                 "2 ms / k below)"}),

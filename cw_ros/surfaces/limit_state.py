@@ -51,9 +51,10 @@ section 6.1.1; ``road_vehicle``, *Acceleration and braking*).
 
 Standing vehicles (issue 10): a grid speed below ``V_MIN`` (the ``v0 = 0`` column: traffic
 stopped in a queue on the crossing) is the braked standing vehicle of ``road_vehicle``
-(*Standing vehicle*: held by its tyres until an axle slides; no driver).  Not for the car with
-a trailer (its kernel has no standing form yet: ``ValueError``), and not with ``acceleration``
-(a vehicle accelerating from standing drives: it is evaluated from ``V_MIN`` with its driver).
+(*Standing vehicle*: held by its tyres until an axle slides; no driver), or for the car with a
+trailer the held combination of ``car_trailer`` (*Standing*: the four axles' split closed by
+the tyres' lateral compliance).  Not with ``acceleration`` (a vehicle accelerating from
+standing drives: it is evaluated from ``V_MIN`` with its driver).
 
 Integration step: ``road_vehicle.integration_step`` at the record's slowest speed (the rule of
 ``cw_ros.vehicles.integration_step``; 2 ms wherever that is stable, shorter below about
@@ -262,16 +263,13 @@ class GustLimitState:
         self.variables = _variables(self, amplitude, COEFFICIENT_NAMES, turbulence,
                                     path_speed, roughness_length)
         self.standing = self.v0 < V_MIN and self.acceleration == 0.0
-        if self.standing and self.is_trailer:
-            raise ValueError(f"v0: {self.v0!r} m/s is standing, and the car with trailer has "
-                             f"no standing model (its lowest speed is {V_MIN:g} m/s)")
         if self.standing:     # (the frozen-turbulence path above stays at V_MIN: nearly a
             self.speed = 0.0  # point's own record, 14 m in all)
         self.driver = PIDDriver(enabled=not self.standing)
         kernel = car_trailer if self.is_trailer else road_vehicle
         slowest = road_vehicle.slowest_speed(self.speed, self.acceleration, GUST_START,
                                              self.t[-1])
-        held = {"standing": True} if self.standing else {}   # (road_vehicle only, above)
+        held = {"standing": True} if self.standing else {}
         self.dt = kernel.integration_step(model, slowest, self.friction, self.alpha_w,
                                           self.driver, **held)
         self.n_calls = 0

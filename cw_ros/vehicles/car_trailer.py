@@ -39,6 +39,25 @@ longitudinal transfer ``m h a_c / L`` of its own inertia (the drive, brake and h
 road level: the hitch height is not in the tables).  The same neglects as there (no friction
 ellipse; the driver only steers).  ``a_c = 0`` is bit for bit the constant-speed kernel.
 
+Standing (issue 10; ``simulate(standing=True)``): the combination held in a queue, the car on
+its brakes, as ``road_vehicle`` (*Standing vehicle*): ``V = 0``, no driver, the relative wind
+the wind itself; both units roll on their springs (each unit's roll balance of eq. 4.7 alone),
+nothing moves laterally or in yaw until an axle slides.  The tyres' lateral forces are the
+reactions of the four axles (car front and rear, trailer front and rear) and the hitch's
+lateral force: four balances (lateral force and yaw moment of each unit; the ball hitch takes
+no yaw moment) for five unknowns, so the split is statically indeterminate by one.  It is
+closed by the tyres' lateral compliance: each axle's tyres deflect as the two units' rigid
+small displacements imply (the units joined at the hitch), with a lateral stiffness in
+proportion to the tyre's cornering stiffness (equal relaxation lengths ``sigma = C_alpha /
+C_y``, Pacejka, *Tyre and Vehicle Dynamics*, 3rd ed. 2012, section 7.2; an estimate: the
+trailer's tyres are smaller).  Only the ratios of the stiffnesses enter; for a single
+vehicle the split is the statically determinate one of ``road_vehicle``.  An axle slides
+where its force exceeds ``mu`` times its load; ``max_tyre_utilisation`` holds the largest
+of the four ratios and the drift column ``STANDING_DRIFT`` times it (eq. 5.2's ``g`` is 0 at
+the onset of sliding), and the sample stops there, failed.  The trailer's wheels need no
+brakes: they hold laterally as any tyre does; its drag goes through the hitch to the car's
+brakes (the longitudinal balance is not modelled).
+
 Vertical model, reduced: no heave, pitch or unsprung masses (their dynamics hardly touch the
 unloading, see ``road_vehicle``); the wheel loads are ``F_z0 - lift and pitch shares
 +- (k_phi,j phi + c_phi,j phi') / T`` per axle ``j`` with the roll stiffness of suspension and
@@ -67,9 +86,10 @@ from cw_ros.aero.coefficients import coefficients_for
 from cw_ros.vehicles.driver import DERIVATIVE_FILTER, STEER_LIMIT, PIDDriver
 from cw_ros.vehicles.failure_modes import axle_roll_stiffness
 from cw_ros.vehicles.road_vehicle import (AIR_DENSITY, GRAVITY, OFFSET_VALID, ROLL_VALID,
-                                          YAW_VALID, _check_case, _fold, _interp, _side_form,
-                                          _speed_at, check_acceleration, check_wind_batch,
-                                          sample_steps, slowest_speed)
+                                          SPEED_MIN, STANDING_DRIFT, YAW_VALID, _check_case,
+                                          _fold, _interp, _side_form, _speed_at,
+                                          check_acceleration, check_wind_batch, sample_steps,
+                                          slowest_speed)
 from cw_ros.vehicles.integration_step import stable_step
 from cw_ros.vehicles.tyres import dugoff_lateral
 
@@ -80,8 +100,9 @@ N_STATES = 13
  U_AREA, U_HREF, U_LREF, U_CS90, U_CSB, U_CL0, U_CL90, U_CMX90, U_CMXB, U_CMY0, U_CMY90,
  U_CMZ45, U_CD0, U_FS, U_FL, U_FMX, U_FMY, U_FMZ, U_FD) = range(34)
 UNIT = 34
-G_E1, G_E2, G_RHO, G_V, G_MU, G_ALPHA, G_AC, G_TA = range(2 * UNIT, 2 * UNIT + 8)
-N_PARAMS = 2 * UNIT + 8
+G_E1, G_E2, G_RHO, G_V, G_MU, G_ALPHA, G_AC, G_TA, G_STAND = range(2 * UNIT, 2 * UNIT + 9)
+N_PARAMS = 2 * UNIT + 9
+N_REC = 11      # _rhs's record: u, trailer side, steer, y_trailer, sums, V, four axle forces
 PERFORMANCE = ("min_load_ratio_front", "min_load_ratio_rear", "max_abs_y", "max_abs_psi",
                "max_tyre_utilisation", "car_min_load_ratio_front", "car_min_load_ratio_rear")
 HISTORY = ("t", "u", "trailer_side_force", "y", "psi", "hitch_angle", "steer", "y_trailer",
@@ -180,13 +201,21 @@ class CarTrailer:
 
     def as_array(self, speed, friction, alpha_w, car_factors=(1.0,) * 6,
                  trailer_factors=(1.0,) * 6, air_density=AIR_DENSITY, acceleration=0.0,
-                 onset=0.0):
+                 onset=0.0, standing=False):
         """Kernel parameter vector; factors multiply ``(C_S, C_L, C_Mx, C_My, C_Mz, C_D)``.
 
         ``speed`` is ``v0``, ``acceleration`` ``a_c`` from ``onset`` s
-        (``road_vehicle.speed_history``).
+        (``road_vehicle.speed_history``); ``standing``: held in a queue (module notes;
+        ``speed`` and ``acceleration`` must then be 0).
         """
-        speed, friction, alpha_w = _check_case(speed, friction, alpha_w)
+        if standing:
+            if float(speed) != 0.0 or float(acceleration) != 0.0:
+                raise ValueError(f"a standing vehicle has speed 0 and acceleration 0, got "
+                                 f"{speed!r} m/s and {acceleration!r} m/s^2")
+            _, friction, alpha_w = _check_case(SPEED_MIN, friction, alpha_w)
+            speed = 0.0
+        else:
+            speed, friction, alpha_w = _check_case(speed, friction, alpha_w)
         acceleration, onset = check_acceleration(acceleration, onset)
         for name, f in (("car_factors", car_factors), ("trailer_factors", trailer_factors)):
             f = np.asarray(f, dtype=float)
@@ -194,7 +223,7 @@ class CarTrailer:
                 raise ValueError(f"{name} must be 6 finite values >= 0, got {f!r}")
         return np.concatenate([self.car.block(car_factors), self.trailer.block(trailer_factors),
                                [self.e1, self.e2, air_density, speed, friction, alpha_w,
-                                acceleration, onset]])
+                                acceleration, onset, 1.0 if standing else 0.0]])
 
 
 @njit(cache=True)
@@ -227,10 +256,9 @@ def _unit_aero(p, o, psi, vxb, vyb, u, alpha_w, rho, out):
 
 
 @njit(cache=True)
-def _unit_tyres(p, o, vxb, vyb, ru, delta, phi, phid, aero, mu, fz, out, a_x):
-    """Wheel loads ``fz`` (lf, rf, lr, rr) and tyre forces of one unit.
+def _unit_loads(p, o, phi, phid, aero, fz, a_x):
+    """Wheel loads ``fz`` (lf, rf, lr, rr) of one unit; returns its suspension's roll moment.
 
-    ``out`` = sum F_x, sum F_y, yaw moment about the CG, roll moment of the suspension.
     ``a_x``: the prescribed longitudinal acceleration (module notes), 0 at constant speed.
     """
     lf, lr, T = p[o + U_LF], p[o + U_LR], p[o + U_T]
@@ -251,6 +279,17 @@ def _unit_tyres(p, o, vxb, vyb, ru, delta, phi, phid, aero, mu, fz, out, a_x):
     fz[1] = max(front - m_f / T, 0.0)
     fz[2] = max(rear + m_r / T, 0.0)
     fz[3] = max(rear - m_r / T, 0.0)
+    return m_f + m_r
+
+
+@njit(cache=True)
+def _unit_tyres(p, o, vxb, vyb, ru, delta, phi, phid, aero, mu, fz, out, a_x):
+    """Wheel loads ``fz`` (lf, rf, lr, rr) and tyre forces of one unit.
+
+    ``out`` = sum F_x, sum F_y, yaw moment about the CG, roll moment of the suspension.
+    """
+    lf, lr, T = p[o + U_LF], p[o + U_LR], p[o + U_T]
+    m_susp = _unit_loads(p, o, phi, phid, aero, fz, a_x)
     sfx = 0.0
     sfy = 0.0
     mz = 0.0
@@ -273,7 +312,7 @@ def _unit_tyres(p, o, vxb, vyb, ru, delta, phi, phid, aero, mu, fz, out, a_x):
     out[0] = sfx
     out[1] = sfy
     out[2] = mz
-    out[3] = m_f + m_r
+    out[3] = m_susp
 
 
 @njit(cache=True)
@@ -309,12 +348,100 @@ def _solve_in_place(a, b):
 
 
 @njit(cache=True)
+def _held_axles(p, lateral_c, yaw_c, lateral_t, yaw_t, a, b):
+    """Lateral forces of the four axles of the held combination (module notes, *Standing*).
+
+    The balances, car then trailer: ``F_cf + F_cr + H = lateral_c``, ``l_f F_cf - l_r F_cr -
+    c H = yaw_c``, ``F_tf + F_tr - H = lateral_t``, ``l_ft F_tf - l_rt F_tr - d H = yaw_t``
+    (``H`` the hitch's lateral force on the car, ``c`` and ``d`` the hitch's distances from the
+    two centres of gravity); each axle's force ``-k_j delta_j`` with ``delta_j`` its tyres'
+    lateral deflection under the units' small displacements ``(y_c, psi_c, psi_t)`` joined at
+    the hitch, ``k_j`` in proportion to the axle's cornering stiffness.  Unknowns
+    ``(y_c, psi_c, psi_t, H)`` in the 4 x 4 ``a``, ``b``; the forces into ``b`` (car front,
+    car rear, trailer front, trailer rear).
+    """
+    oc, ot = 0, UNIT
+    lf, lr = p[oc + U_LF], p[oc + U_LR]
+    lft, lrt = p[ot + U_LF], p[ot + U_LR]
+    c = lr + p[G_E1]
+    d = lft + p[G_E2]
+    k0 = p[oc + U_CAF]
+    stiff = (p[oc + U_CAF] / k0, p[oc + U_CAR] / k0, p[ot + U_CAF] / k0, p[ot + U_CAR] / k0)
+    # each axle's deflection per unit (y_c, psi_c, psi_t); and its weight in the four balances
+    rows = ((1.0, lf, 0.0), (1.0, -lr, 0.0), (1.0, -c, -p[G_E2]), (1.0, -c, -(d + lrt)))
+    weights = ((1.0, lf, 0.0, 0.0), (1.0, -lr, 0.0, 0.0), (0.0, 0.0, 1.0, lft),
+               (0.0, 0.0, 1.0, -lrt))
+    for e in range(4):
+        for j in range(3):
+            acc = 0.0
+            for ax in range(4):
+                acc -= weights[ax][e] * stiff[ax] * rows[ax][j]
+            a[e, j] = acc
+    a[0, 3] = 1.0
+    a[1, 3] = -c
+    a[2, 3] = -1.0
+    a[3, 3] = -d
+    b[0] = lateral_c
+    b[1] = yaw_c
+    b[2] = lateral_t
+    b[3] = yaw_t
+    _solve_in_place(a, b)
+    y_c, psi_c, psi_t = b[0], b[1], b[2]
+    for ax in range(4):
+        r = rows[ax]
+        b[ax] = -stiff[ax] * (r[0] * y_c + r[1] * psi_c + r[2] * psi_t)
+
+
+@njit(cache=True)
+def _standing_rhs(t, x, p, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
+    """The held combination's right-hand side (module notes, *Standing*).
+
+    Both units roll (the roll balance of eq. 4.7 alone); nothing else moves.  ``rec`` as
+    ``_rhs``, with the four axles' held lateral forces in ``rec[7:11]``.
+    """
+    u = _interp(wind, t, dt_in)
+    oc, ot = 0, UNIT
+    aero_c = work[0:6]
+    aero_t = work[6:12]
+    _unit_aero(p, oc, x[X_PSI], 0.0, 0.0, u, p[G_ALPHA], p[G_RHO], aero_c)
+    _unit_aero(p, ot, x[X_PSI] + x[X_D], 0.0, 0.0, u, p[G_ALPHA], p[G_RHO], aero_t)
+    m_c = _unit_loads(p, oc, x[X_PHC], x[X_PHCD], aero_c, fz_c, 0.0)
+    m_t = _unit_loads(p, ot, x[X_PHT], x[X_PHTD], aero_t, fz_t, 0.0)
+    msc, hc = p[oc + U_MS], p[oc + U_H]
+    mst, ht = p[ot + U_MS], p[ot + U_H]
+    phidd_c = (aero_c[3] + msc * GRAVITY * hc * x[X_PHC] - m_c) / (p[oc + U_IX] + msc * hc * hc)
+    phidd_t = (aero_t[3] + mst * GRAVITY * ht * x[X_PHT] - m_t) / (p[ot + U_IX] + mst * ht * ht)
+    bb = b[0:4]
+    _held_axles(p, msc * hc * phidd_c - aero_c[1], -aero_c[5], mst * ht * phidd_t - aero_t[1],
+                -aero_t[5], a[0:4, 0:4], bb)
+    for j in range(N_STATES):
+        dx[j] = 0.0
+    dx[X_PHC] = x[X_PHCD]
+    dx[X_PHCD] = phidd_c
+    dx[X_PHT] = x[X_PHTD]
+    dx[X_PHTD] = phidd_t
+    rec[0] = u
+    rec[1] = aero_t[1]
+    rec[2] = 0.0
+    rec[3] = 0.0
+    rec[4] = abs(aero_c[1]) + abs(aero_t[1])
+    rec[5] = fz_c[0] + fz_c[1] + fz_c[2] + fz_c[3] + fz_t[0] + fz_t[1] + fz_t[2] + fz_t[3]
+    rec[6] = 0.0
+    for ax in range(4):
+        rec[7 + ax] = bb[ax]
+
+
+@njit(cache=True)
 def _rhs(t, x, p, gains, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
     """Right-hand side into ``dx``.
 
     Wheel loads into ``fz_c``, ``fz_t``; ``rec`` = u, trailer side force, steering, trailer
-    lateral position, sum of side forces, sum of wheel loads.
+    lateral position, sum of side forces, sum of wheel loads, speed (standing: and the four
+    axles' held forces, ``_standing_rhs``).
     """
+    if p[G_STAND] != 0.0:
+        _standing_rhs(t, x, p, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b)
+        return
     V, a_x = _speed_at(t, p[G_V], p[G_AC], p[G_TA])
     alpha_w, rho, mu = p[G_ALPHA], p[G_RHO], p[G_MU]
     oc, ot = 0, UNIT
@@ -434,10 +561,11 @@ def _simulate_one(p, gains, wind, dt_in, dt, n_steps, stop, record_every, hist, 
     xt = np.empty(N_STATES)
     fz_c = np.empty(4)
     fz_t = np.empty(4)
-    rec = np.empty(7)
+    rec = np.zeros(N_REC)
     work = np.empty(20)
     a = np.empty((10, 10))
     b = np.empty(10)
+    standing = p[G_STAND] != 0.0
     st_c = np.empty(4)
     st_t = np.empty(4)
     _static_loads(p, 0, st_c)
@@ -451,7 +579,12 @@ def _simulate_one(p, gains, wind, dt_in, dt, n_steps, stop, record_every, hist, 
         best[1] = min(best[1], min(fz_t[2], fz_t[3]) / st_t[2])
         best[2] = max(best[2], max(abs(x[X_Y]), abs(rec[3])))
         best[3] = max(best[3], max(abs(x[X_PSI]), abs(x[X_PSI] + x[X_D])))
-        best[4] = max(best[4], rec[4] / (p[G_MU] * rec[5]) if rec[5] > 0.0 else 1e300)
+        if standing:
+            # an axle's held force over its friction; sliding is the drift (module notes)
+            best[4] = max(best[4], _held_utilisation(p[G_MU], rec, fz_c, fz_t))
+            best[2] = best[4] * STANDING_DRIFT
+        else:
+            best[4] = max(best[4], rec[4] / (p[G_MU] * rec[5]) if rec[5] > 0.0 else 1e300)
         best[5] = min(best[5], min(fz_c[0], fz_c[1]) / st_c[0])
         best[6] = min(best[6], min(fz_c[2], fz_c[3]) / st_c[2])
         if record_every > 0 and k % record_every == 0 and n_rec < hist.shape[0]:
@@ -474,6 +607,8 @@ def _simulate_one(p, gains, wind, dt_in, dt, n_steps, stop, record_every, hist, 
         if (min(min(best[0], best[1]), min(best[5], best[6])) <= stop[0]
                 or best[2] >= stop[1] or best[3] >= stop[2]):
             break
+        if standing and best[4] >= 1.0:
+            break      # an axle slides: the held model ends there, failed (drift)
         for j in range(N_STATES):
             xt[j] = x[j] + 0.5 * dt * k1[j]
         _rhs(t + 0.5 * dt, xt, p, gains, wind, dt_in, k2, fz_c, fz_t, rec, work, a, b)
@@ -501,6 +636,20 @@ def _simulate_one(p, gains, wind, dt_in, dt, n_steps, stop, record_every, hist, 
         perf[i] = best[i]
 
 
+@njit(cache=True)
+def _held_utilisation(mu, rec, fz_c, fz_t):
+    """The largest of the four axles' held lateral force over ``mu`` times the axle's load."""
+    worst = 0.0
+    for ax in range(4):
+        fz = fz_c if ax < 2 else fz_t
+        k = 2 * (ax % 2)
+        load = fz[k] + fz[k + 1]
+        if load <= 0.0:
+            return 1e300
+        worst = max(worst, abs(rec[7 + ax]) / (mu * load))
+    return worst
+
+
 @njit(cache=True, parallel=True)
 def _simulate_batch(params, gains, winds, dt_in, dt, n_steps, stop, record_every, hist, perf):
     for s in prange(params.shape[0]):
@@ -511,14 +660,15 @@ def _simulate_batch(params, gains, winds, dt_in, dt, n_steps, stop, record_every
 DEFAULT_STEP = 2e-3   # s; test_car_trailer's convergence test; the cap of integration_step
 
 
-def rest_rhs(vehicle, speed, friction, alpha_w, driver=None, air_density=AIR_DENSITY):
+def rest_rhs(vehicle, speed, friction, alpha_w, driver=None, air_density=AIR_DENSITY,
+             standing=False):
     """The kernel's own right-hand side ``f(x)`` at ``t = 0`` with no wind (for its Jacobian)."""
     driver = PIDDriver() if driver is None else driver
-    p = vehicle.as_array(speed, friction, alpha_w, air_density=air_density)
+    p = vehicle.as_array(speed, friction, alpha_w, air_density=air_density, standing=standing)
     gains = driver.as_array()
     wind = np.zeros(2)
-    dx, fz_c, fz_t, rec, work = (np.empty(N_STATES), np.empty(4), np.empty(4), np.empty(7),
-                                 np.empty(20))
+    dx, fz_c, fz_t, rec, work = (np.empty(N_STATES), np.empty(4), np.empty(4),
+                                 np.empty(N_REC), np.empty(20))
     a, b = np.empty((10, 10)), np.empty(10)
 
     def rhs(x):
@@ -528,23 +678,24 @@ def rest_rhs(vehicle, speed, friction, alpha_w, driver=None, air_density=AIR_DEN
 
 
 def integration_step(vehicle, speed, friction, alpha_w, driver=None, air_density=AIR_DENSITY,
-                     dt_max=DEFAULT_STEP):
+                     dt_max=DEFAULT_STEP, standing=False):
     """The RK4 step in s by the rule of ``cw_ros.vehicles.integration_step``.
 
     As ``road_vehicle.integration_step``: the kernel's right-hand side linearised at rest.
     """
-    rhs = rest_rhs(vehicle, speed, friction, alpha_w, driver, air_density)
+    rhs = rest_rhs(vehicle, speed, friction, alpha_w, driver, air_density, standing)
     return stable_step(rhs, N_STATES, dt_max)
 
 
 def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=None,
              car_factors=None, trailer_factors=None, dt=None, record_every=0,
-             air_density=AIR_DENSITY, durations=None, stop=None, acceleration=0.0, onset=0.0):
+             air_density=AIR_DENSITY, durations=None, stop=None, acceleration=0.0, onset=0.0,
+             standing=False):
     """Integrate a batch of samples in parallel (numba, fixed-step RK4).
 
     Parameters as ``road_vehicle.simulate`` (no road irregularity: the reduced vertical
-    model has no unsprung masses; ``acceleration`` and ``onset`` likewise, module notes);
-    factors per sample for car and trailer, shape (n, 6); ``dt`` default
+    model has no unsprung masses; ``acceleration``, ``onset`` and ``standing`` likewise,
+    module notes); factors per sample for car and trailer, shape (n, 6); ``dt`` default
     ``integration_step`` at the record's slowest speed.
 
     Returns
@@ -552,16 +703,21 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     performance : ndarray, shape (n, 7)
         Columns ``PERFORMANCE``: the trailer's front and rear axle minimum load ratios, the
         larger of car's and trailer's ``max |y|`` and of their ``max |heading|``, the side
-        forces over the friction available, then the car's two axle load ratios.
+        forces over the friction available, then the car's two axle load ratios.  Standing:
+        the largest axle's held force over its friction, and ``STANDING_DRIFT`` times it in
+        place of ``max |y|``.
     history : ndarray (n, n_rec, 17) or None
         Columns ``HISTORY`` (``speed``: the car's ``v(t)``).
     """
     if driver is None:
-        driver = PIDDriver()
+        driver = PIDDriver(enabled=not standing)
+    if standing and driver.enabled:
+        raise ValueError("driver: a standing vehicle is not steered; pass none or "
+                         "PIDDriver(enabled=False)")
     if dt is None:
         check_acceleration(acceleration, onset)
         dt = integration_step(vehicle, slowest_speed(speed, acceleration, onset, duration),
-                              friction, alpha_w, driver, air_density)
+                              friction, alpha_w, driver, air_density, standing=standing)
     winds = check_wind_batch(winds, dt_in, duration, dt, 0.005)
     n = winds.shape[0]
     cf = np.ones((n, 6)) if car_factors is None else np.asarray(car_factors, dtype=float)
@@ -571,7 +727,7 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
         if f.shape != (n, 6):
             raise ValueError(f"{name} must have shape ({n}, 6), got {f.shape}")
     params = np.stack([vehicle.as_array(speed, friction, alpha_w, cf[i], tf[i], air_density,
-                                        acceleration, onset) for i in range(n)])
+                                        acceleration, onset, standing) for i in range(n)])
     n_steps = int(round(duration / dt))
     steps, stop = sample_steps(n, duration, dt, durations, stop)
     record_every = int(record_every)
@@ -589,7 +745,8 @@ def _plain_python(dispatcher):
     So that nothing of the reference right-hand side runs compiled.
     """
     from cw_ros.vehicles import tyres
-    names = {"_unit_aero": _unit_aero, "_unit_tyres": _unit_tyres, "_interp": _interp,
+    names = {"_unit_aero": _unit_aero, "_unit_tyres": _unit_tyres, "_unit_loads": _unit_loads,
+             "_standing_rhs": _standing_rhs, "_held_axles": _held_axles, "_interp": _interp,
              "_fold": _fold, "_side_form": _side_form, "dugoff_lateral": tyres.dugoff_lateral,
              "_speed_at": _speed_at,
              "_solve_in_place": _solve_in_place}
@@ -601,7 +758,7 @@ def _plain_python(dispatcher):
 
 def _python_call(p, gains, wind, dt_in):
     rhs = _plain_python(_rhs)
-    fz_c, fz_t, rec, work = np.empty(4), np.empty(4), np.empty(7), np.empty(20)
+    fz_c, fz_t, rec, work = np.empty(4), np.empty(4), np.empty(N_REC), np.empty(20)
     a, b = np.empty((10, 10)), np.empty(10)
 
     def call(t, x):
