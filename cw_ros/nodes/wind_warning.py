@@ -147,9 +147,9 @@ class WindWarningNode(ManagedNode):
                                                          snapshot.stamp)
         except Exception as exc:  # never die on a message
             return self._reject(f"statistics not processed: {exc!r}")
-        self._audit(snapshot.stamp, anemometer_id, snapshot, decision)
-        if changed:
+        if changed:   # the warning first: the audit log's write must not delay the signs
             self._publish(decision, snapshot.stamp)
+        self._audit(snapshot.stamp, anemometer_id, snapshot, decision)
 
     def on_heartbeat(self):
         """Republish the current warning; fail-safe when the statistics went silent."""
