@@ -47,6 +47,19 @@ def test_encoded_statistics_equal_rosbags_serialisation(frame_id, site_id):
         assert rows[i].tobytes() == bytes(typestore().serialize_cdr(message, STATS)), i
 
 
+def test_no_snapshots_encode_to_no_rows_and_write_nothing(tmp_path):
+    # an anemometer that never crossed a statistics boundary in a quiet stretch
+    rows = encode_wind_statistics("site", "mast", np.zeros(0), np.zeros(0, dtype=int), 600.0,
+                                  np.zeros(0, dtype=int), np.zeros(0, dtype=int),
+                                  np.zeros((0, len(FLOAT_FIELDS))))
+    one = encode_wind_statistics("site", "mast", [5.0], [0], 600.0, [3], [0],
+                                 np.zeros((1, len(FLOAT_FIELDS))))
+    assert rows.shape == (0, one.shape[1])
+    with BagWriter(tmp_path / "bag") as writer:
+        writer.write_rows("/s", STATS, [7], [rows, one], [1])
+        assert writer.count == 1
+
+
 def _bags(tmp_path, matrices, which, times, others):
     """The same messages through write_raw one by one and through write_rows.
 

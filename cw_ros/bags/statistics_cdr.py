@@ -94,5 +94,5 @@ def encode_wind_statistics(site_id, frame_id, time, quality, window, sample_coun
         numbers[:, column] = np.minimum(np.asarray(counts, dtype=np.int64), _UINT32_MAX)
     floats = np.asarray(floats, dtype=float).reshape(n, len(FLOAT_FIELDS))
     numbers[:, 3:] = floats.astype("<f4").view("<u4")
-    rows[:, numbers_at:] = numbers.view(np.uint8).reshape(n, -1)
+    rows[:, numbers_at:] = numbers.view(np.uint8).reshape(n, 4 * numbers.shape[1])
     return rows
