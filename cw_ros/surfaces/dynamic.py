@@ -125,10 +125,10 @@ from cw_ros.vehicles.road_vehicle import FRICTION
 # wind from the outer side loads its own side (0.1 read the leeward wheels there); subset
 # simulation stops at the floor.  Road 0.3: the integration step by the rule of
 # cw_ros.vehicles.integration_step (0.2 ran 2 ms at every speed, unstable with the driver below
-# about 40 km/h) and the braked standing vehicle at v0 = 0 (0.2: driving at 1 m/s); the car
-# with trailer's held form came after 0.3's truck, van, car and bus were built, and changes no
-# number of theirs (nor of a driving combination: test_car_trailer); no trailer was built
-# before it, so it keeps 0.3.
+# about 40 km/h) and the braked standing vehicle at v0 = 0 (0.2: driving at 1 m/s).  The car
+# with trailer's held form came after the truck, the van and the car were built with 0.3 (the
+# bus in part); it changes no number of theirs, nor of a driving combination (bit for bit),
+# and no trailer was built before it, so the road model stays 0.3.
 MODEL_VERSIONS = {"road": "0.3", "rail": "0.2"}
 HANDOVER_FRACTION = 0.3   # lines with several crossings above which subset simulation takes over
 SKIP_BELOW = 1e-10        # P_G below which smaller u0 are bounded by monotonicity (module notes)
