@@ -6,7 +6,9 @@ One :class:`RollingWindStatistics` per anemometer keeps, over a trailing time wi
 direction, the wind angle against a road or track, the zero up-crossing rate ``N+(0)`` of
 ``u'(t)``, the mean gust duration (eq. 2.79) and the mean gust amplitude (section 2.4), and
 over a longer window (default 24 h) a two-parameter Weibull fit by maximum likelihood
-(eq. 2.18-2.19).  Every update costs amortised O(1), independent of both window lengths.
+(eq. 2.18-2.19), refit once a minute of sample time.  Every update costs amortised O(1),
+independent of both window lengths (the refit: a few Newton steps over the histogram's
+occupied bins, once a minute).
 
 Definitions (the tests recompute each of them slowly from the raw samples):
 
