@@ -86,9 +86,9 @@ from cw_ros.aero.coefficients import coefficients_for
 from cw_ros.vehicles.driver import DERIVATIVE_FILTER, STEER_LIMIT, PIDDriver
 from cw_ros.vehicles.failure_modes import axle_roll_stiffness
 from cw_ros.vehicles.road_vehicle import (AIR_DENSITY, GRAVITY, OFFSET_VALID, ROLL_VALID,
-                                          SPEED_MIN, STANDING_DRIFT, YAW_VALID, _check_case,
-                                          _fold, _interp, _side_form, _speed_at,
-                                          check_acceleration, check_wind_batch, sample_steps,
+                                          STANDING_DRIFT, YAW_VALID, _fold, _interp,
+                                          _side_form, _speed_at, check_acceleration, check_case,
+                                          check_wind_batch, driver_for, sample_steps,
                                           slowest_speed)
 from cw_ros.vehicles.integration_step import stable_step
 from cw_ros.vehicles.tyres import dugoff_lateral
@@ -208,14 +208,7 @@ class CarTrailer:
         (``road_vehicle.speed_history``); ``standing``: held in a queue (module notes;
         ``speed`` and ``acceleration`` must then be 0).
         """
-        if standing:
-            if float(speed) != 0.0 or float(acceleration) != 0.0:
-                raise ValueError(f"a standing vehicle has speed 0 and acceleration 0, got "
-                                 f"{speed!r} m/s and {acceleration!r} m/s^2")
-            _, friction, alpha_w = _check_case(SPEED_MIN, friction, alpha_w)
-            speed = 0.0
-        else:
-            speed, friction, alpha_w = _check_case(speed, friction, alpha_w)
+        speed, friction, alpha_w = check_case(speed, friction, alpha_w, standing, acceleration)
         acceleration, onset = check_acceleration(acceleration, onset)
         for name, f in (("car_factors", car_factors), ("trailer_factors", trailer_factors)):
             f = np.asarray(f, dtype=float)
@@ -709,11 +702,7 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     history : ndarray (n, n_rec, 17) or None
         Columns ``HISTORY`` (``speed``: the car's ``v(t)``).
     """
-    if driver is None:
-        driver = PIDDriver(enabled=not standing)
-    if standing and driver.enabled:
-        raise ValueError("driver: a standing vehicle is not steered; pass none or "
-                         "PIDDriver(enabled=False)")
+    driver = driver_for(driver, standing)
     if dt is None:
         check_acceleration(acceleration, onset)
         dt = integration_step(vehicle, slowest_speed(speed, acceleration, onset, duration),

@@ -243,14 +243,7 @@ class RoadVehicle:
         (:func:`speed_history`); ``standing``: the braked standing vehicle (module notes;
         ``speed`` and ``acceleration`` must then be 0).
         """
-        if standing:
-            if float(speed) != 0.0 or float(acceleration) != 0.0:
-                raise ValueError(f"a standing vehicle has speed 0 and acceleration 0, got "
-                                 f"{speed!r} m/s and {acceleration!r} m/s^2")
-            _, friction, alpha_w = _check_case(SPEED_MIN, friction, alpha_w)
-            speed = 0.0
-        else:
-            speed, friction, alpha_w = _check_case(speed, friction, alpha_w)
+        speed, friction, alpha_w = check_case(speed, friction, alpha_w, standing, acceleration)
         acceleration, onset = check_acceleration(acceleration, onset)
         c = self.coefficients
         out = np.empty(N_PARAMS)
@@ -286,6 +279,34 @@ def _check_case(speed, friction, alpha_w):
     if not (math.isfinite(alpha_w) and abs(alpha_w) <= 0.5 * math.pi + 1e-12):
         raise ValueError(f"alpha_w must be in [-pi/2, pi/2] rad, got {alpha_w!r}")
     return speed, friction, alpha_w
+
+
+def check_case(speed, friction, alpha_w, standing=False, acceleration=0.0):
+    """``(speed, friction, alpha_w)`` checked for a kernel, or ValueError.
+
+    Driving: ``speed`` in [1, 70] m/s (``_check_case``).  ``standing`` (the held vehicles of
+    both road kernels): ``speed`` and ``acceleration`` must be 0, and the speed returned is 0.
+    """
+    if not standing:
+        return _check_case(speed, friction, alpha_w)
+    if float(speed) != 0.0 or float(acceleration) != 0.0:
+        raise ValueError(f"a standing vehicle has speed 0 and acceleration 0, got "
+                         f"{speed!r} m/s and {acceleration!r} m/s^2")
+    _, friction, alpha_w = _check_case(SPEED_MIN, friction, alpha_w)
+    return 0.0, friction, alpha_w
+
+
+def driver_for(driver, standing):
+    """The driver of a run: ``driver``, or by default the PID driver (off when ``standing``).
+
+    ValueError for a standing vehicle given an active driver.
+    """
+    if driver is None:
+        driver = PIDDriver(enabled=not standing)
+    if standing and driver.enabled:
+        raise ValueError("driver: a standing vehicle is not steered; pass none or "
+                         "PIDDriver(enabled=False)")
+    return driver
 
 
 def check_acceleration(acceleration, onset):
@@ -904,11 +925,7 @@ def simulate(vehicle, speed, friction, alpha_w, winds, dt_in, duration, driver=N
     invalid and the vehicle has failed on a criterion of eq. 5.2-5.4 long before; its
     performance values are those reached by then (a roll-over sets both load ratios to 0).
     """
-    if driver is None:
-        driver = PIDDriver(enabled=not standing)
-    if standing and driver.enabled:
-        raise ValueError("driver: a standing vehicle is not steered; pass none or "
-                         "PIDDriver(enabled=False)")
+    driver = driver_for(driver, standing)
     if dt is None:
         check_acceleration(acceleration, onset)
         dt = integration_step(vehicle, slowest_speed(speed, acceleration, onset, duration),
