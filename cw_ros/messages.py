@@ -52,8 +52,8 @@ def stamp_seconds(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def stamp_round_trip(seconds):
-    """``stamp_seconds`` of ``stamp_fields`` over an array: the stamp a receiver reads back.
+def stamp_parts(seconds):
+    """``stamp_fields`` over an array: ``(sec, nanosec)`` as int64 arrays.
 
     The same operations element by element (``np.rint`` rounds half to even as ``round``).
     """
@@ -61,8 +61,13 @@ def stamp_round_trip(seconds):
     sec = np.floor(seconds)
     nanosec = np.rint((seconds - sec) * 1e9)
     carry = nanosec >= 1e9
-    sec = np.where(carry, sec + 1.0, sec)
-    nanosec = np.where(carry, nanosec - 1e9, nanosec)
+    return (np.where(carry, sec + 1.0, sec).astype(np.int64),
+            np.where(carry, nanosec - 1e9, nanosec).astype(np.int64))
+
+
+def stamp_round_trip(seconds):
+    """``stamp_seconds`` of ``stamp_fields`` over an array: the stamp a receiver reads back."""
+    sec, nanosec = stamp_parts(seconds)
     return sec + nanosec * 1e-9
 
 

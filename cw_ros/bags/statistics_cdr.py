@@ -19,6 +19,7 @@ with ``rosbags``' serialisation of :func:`cw_ros.messages.statistics_fields`.
 import numpy as np
 
 from cw_ros.bags.samples import CDR_LE_HEADER
+from cw_ros.messages import stamp_parts
 
 #: The float32 fields after the counts, in message order (``STATISTICS_FIELDS[4:]``).
 FLOAT_FIELDS = ("mean_speed", "std_speed", "turbulence_intensity", "max_gust", "gust_factor",
@@ -46,16 +47,6 @@ def layout(frame_id, site_id):
     numbers_at = _align(quality_at + 1)
     size = numbers_at + 4 + 8 + 4 * len(FLOAT_FIELDS)
     return CDR_LE_HEADER + bytes(body), 4 + quality_at, 4 + numbers_at, 4 + size
-
-
-def stamp_parts(seconds):
-    """``builtin_interfaces/Time`` ``(sec, nanosec)`` arrays, as ``messages.stamp_fields``."""
-    seconds = np.maximum(0.0, np.asarray(seconds, dtype=float))
-    sec = np.floor(seconds)
-    nanosec = np.rint((seconds - sec) * 1e9)        # round half to even, as round()
-    carry = nanosec >= 1e9
-    return (np.where(carry, sec + 1.0, sec).astype(np.int64),
-            np.where(carry, nanosec - 1e9, nanosec).astype(np.int64))
 
 
 def encode_wind_statistics(site_id, frame_id, time, quality, window, sample_count,
