@@ -1,7 +1,7 @@
 """Add/evict estimators over a trailing time window: the parts of ``RollingWindStatistics``.
 
 :class:`cw_ros.wind.statistics.RollingWindStatistics` keeps the accepted samples of its
-averaging window as :class:`Sample` entries in one deque and hands each entry to the
+averaging window as entries in :class:`Sample`'s layout in one deque and hands each entry to the
 estimators below as it enters (``add``) and as it leaves (``evict``); the estimators that
 keep their own, shorter or event-keyed, memory (the 3-s moving mean, the window maximum of the
 gust candidates, the crossings and gusts, the rejections) are trimmed with ``evict_until`` or
@@ -40,6 +40,15 @@ class Sample(NamedTuple):
     pair_dt: float         # interval to its predecessor if they form a pair (else 0), s
 
 
+# The window holds plain tuples in Sample's layout, read by these indices (a Sample instance
+# reads the same).  Not Sample instances: CPython's cyclic GC untracks a plain tuple of numbers
+# at its first collection, never an instance of a tuple subclass, and a 10-min window of 20
+# anemometers at 50 Hz holds 600 000 entries; as Sample instances every full collection of the
+# live process walked them all (0.1-0.3 s, the warnings waiting behind it; measured with
+# ``bench/bench_gc.py``).
+STAMP, SPEED, HAS_DIRECTION, SIN_PART, COS_PART, INTERVAL_BIN, PAIR_DT = range(7)
+
+
 def interval_bin(dt):
     """Bin of a sample interval ``dt`` (s) in the coverage histogram (8 per octave from 1 ms)."""
     octaves = math.log2(max(dt, INTERVAL_BASE) / INTERVAL_BASE)
@@ -72,7 +81,7 @@ class SpeedMoments:
 
         ``u' = u - u0`` with ``u0`` the mean of the window that now ends at this sample.
         """
-        u = entry.speed
+        u = entry[SPEED]
         if self.n == 0:
             self.ref = u
         self.n += 1
@@ -84,14 +93,14 @@ class SpeedMoments:
     def evict(self, entry):
         """Take back a :class:`Sample` leaving the window."""
         self.n -= 1
-        d = entry.speed - self.ref
+        d = entry[SPEED] - self.ref
         self.sum -= d
         self.sum_sq -= d * d
 
     def resum(self, window):
         """Recompute the sums exactly from the window's entries, shifted by its oldest speed."""
-        self.ref = window[0].speed if window else 0.0
-        d = [e.speed - self.ref for e in window]
+        self.ref = window[0][SPEED] if window else 0.0
+        d = [e[SPEED] - self.ref for e in window]
         self.sum = math.fsum(d)
         self.sum_sq = math.fsum(x * x for x in d)
 
@@ -123,25 +132,25 @@ class DirectionSums:
 
     def add(self, entry):
         """Add a :class:`Sample` entering the window."""
-        if entry.has_direction:
+        if entry[HAS_DIRECTION]:
             self.n += 1
-            self.sin_sum += entry.sin_part
-            self.cos_sum += entry.cos_part
-            self.speed_sum += entry.speed
+            self.sin_sum += entry[SIN_PART]
+            self.cos_sum += entry[COS_PART]
+            self.speed_sum += entry[SPEED]
 
     def evict(self, entry):
         """Take back a :class:`Sample` leaving the window."""
-        if entry.has_direction:
+        if entry[HAS_DIRECTION]:
             self.n -= 1
-            self.sin_sum -= entry.sin_part
-            self.cos_sum -= entry.cos_part
-            self.speed_sum -= entry.speed
+            self.sin_sum -= entry[SIN_PART]
+            self.cos_sum -= entry[COS_PART]
+            self.speed_sum -= entry[SPEED]
 
     def resum(self, window):
         """Recompute the sums exactly from the window's entries."""
-        self.sin_sum = math.fsum(e.sin_part for e in window)
-        self.cos_sum = math.fsum(e.cos_part for e in window)
-        self.speed_sum = math.fsum(e.speed for e in window if e.has_direction)
+        self.sin_sum = math.fsum(e[SIN_PART] for e in window)
+        self.cos_sum = math.fsum(e[COS_PART] for e in window)
+        self.speed_sum = math.fsum(e[SPEED] for e in window if e[HAS_DIRECTION])
 
     def mean_direction(self):
         """Direction FROM, rad in ``[0, 2 pi)``; NaN without directions or in a calm."""
@@ -156,7 +165,7 @@ class Coverage:
     - A histogram of the sample intervals: the median interval ``dt_med`` gives the count a
       full window would hold, ``window / dt_med``, in O(number of bins) without sorting.
     - The total duration of the window's pairs (two consecutive samples, the later one fast):
-      a pair's interval is carried by its later sample (``Sample.pair_dt``) and leaves the
+      a pair's interval is carried by its later sample (``Sample[PAIR_DT]``) and leaves the
       window with its earlier sample, so :meth:`evict` also takes the window's new oldest
       entry, whose pair with the evicted one has gone.
     """
@@ -170,22 +179,22 @@ class Coverage:
 
     def add(self, entry):
         """Add a :class:`Sample` entering the window (its interval, and its pair if any)."""
-        if entry.interval_bin >= 0:
-            self.counts[entry.interval_bin] += 1
+        if entry[INTERVAL_BIN] >= 0:
+            self.counts[entry[INTERVAL_BIN]] += 1
             self.n += 1
-        self.pair_time += entry.pair_dt
+        self.pair_time += entry[PAIR_DT]
 
     def evict(self, entry, new_oldest):
         """Take back ``entry``, leaving the window, and its pair with ``new_oldest`` (or None)."""
-        if entry.interval_bin >= 0:
-            self.counts[entry.interval_bin] -= 1
+        if entry[INTERVAL_BIN] >= 0:
+            self.counts[entry[INTERVAL_BIN]] -= 1
             self.n -= 1
         if new_oldest is not None:
-            self.pair_time -= new_oldest.pair_dt
+            self.pair_time -= new_oldest[PAIR_DT]
 
     def resum(self, window):
         """Recompute the pair time exactly from the window (the oldest entry has no pair)."""
-        self.pair_time = math.fsum(e.pair_dt for e in list(window)[1:])
+        self.pair_time = math.fsum(e[PAIR_DT] for e in list(window)[1:])
 
     def median_interval(self):
         """Centre of the bin that holds the median interval, s; the histogram must not be empty."""
@@ -264,13 +273,6 @@ class WindowMaximum:
         return self._values[0] if self._values else math.nan
 
 
-class Gust(NamedTuple):
-    """A completed gust: the stamp of its up-crossing pair's earlier sample and its amplitude."""
-
-    key: float          # s; the gust belongs to the window while this stamp does
-    amplitude: float    # largest u' of the excursion (eq. 2.75's A), m/s
-
-
 class CrossingsAndGusts:
     """Zero up-crossings of ``u'`` and the gusts between up- and down-crossings (section 2.4).
 
@@ -279,18 +281,21 @@ class CrossingsAndGusts:
     across pairs; a gap or a slow sample ends the open excursion without a gust.  Crossings
     and gusts are keyed by the stamp of the up-crossing pair's earlier sample and leave with it
     (:meth:`evict_until`).  The amplitude sum is re-summed by the owner (:meth:`resum`) with
-    the window's other sums.
+    the window's other sums.  A completed gust is its key (s; it belongs to the window while
+    that stamp does) and its amplitude (the largest ``u'`` of the excursion, eq. 2.75's A, m/s),
+    kept in two deques of floats (untracked by the GC; see ``STAMP``).
     """
 
-    __slots__ = ("_prev_stamp", "_prev_dev", "_open_key", "_open_amplitude", "_ups", "_gusts",
-                 "_amplitude_sum")
+    __slots__ = ("_prev_stamp", "_prev_dev", "_open_key", "_open_amplitude", "_ups",
+                 "_gust_keys", "_gust_amplitudes", "_amplitude_sum")
 
     def __init__(self):
         self._prev_stamp = self._prev_dev = math.nan   # the previous accepted sample's (t, u')
         self._open_key = None        # key of the open excursion (None: none open)
         self._open_amplitude = 0.0   # its largest u' so far
         self._ups = deque()          # keys of the up-crossings
-        self._gusts = deque()        # completed Gust entries
+        self._gust_keys = deque()         # the completed gusts' keys, oldest first
+        self._gust_amplitudes = deque()   # and their amplitudes
         self._amplitude_sum = 0.0
 
     def add(self, t, deviation, paired, cutoff):
@@ -310,7 +315,8 @@ class CrossingsAndGusts:
                     key, amplitude = self._open_key, self._open_amplitude
                     self._open_key = None
                     if key > cutoff:
-                        self._gusts.append(Gust(key, amplitude))
+                        self._gust_keys.append(key)
+                        self._gust_amplitudes.append(amplitude)
                         self._amplitude_sum += amplitude
                 else:
                     self._open_amplitude = max(self._open_amplitude, deviation)
@@ -320,17 +326,18 @@ class CrossingsAndGusts:
 
     def evict_until(self, cutoff):
         """Drop the crossings and gusts keyed at or before ``cutoff``."""
-        ups, gusts = self._ups, self._gusts
+        ups, keys = self._ups, self._gust_keys
         while ups and ups[0] <= cutoff:
             ups.popleft()
-        while gusts and gusts[0].key <= cutoff:
-            self._amplitude_sum -= gusts.popleft().amplitude
-        if not gusts:
+        while keys and keys[0] <= cutoff:
+            keys.popleft()
+            self._amplitude_sum -= self._gust_amplitudes.popleft()
+        if not keys:
             self._amplitude_sum = 0.0
 
     def resum(self):
         """Recompute the amplitude sum exactly from the window's gusts."""
-        self._amplitude_sum = math.fsum(g.amplitude for g in self._gusts)
+        self._amplitude_sum = math.fsum(self._gust_amplitudes)
 
     def up_crossings(self):
         """Number of zero up-crossings in the window."""
@@ -338,7 +345,8 @@ class CrossingsAndGusts:
 
     def mean_amplitude(self):
         """Mean amplitude of the window's completed gusts, m/s; NaN without one."""
-        return self._amplitude_sum / len(self._gusts) if self._gusts else math.nan
+        keys = self._gust_keys
+        return self._amplitude_sum / len(keys) if keys else math.nan
 
 
 class RejectionLog:

@@ -40,8 +40,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cw_ros.wind.rolling import (Coverage, CrossingsAndGusts, DirectionSums, MovingMean,
-                                 RejectionLog, Sample, SpeedMoments, WindowMaximum, interval_bin)
+from cw_ros.wind.rolling import (PAIR_DT, STAMP, Coverage, CrossingsAndGusts, DirectionSums,
+                                 MovingMean, RejectionLog, SpeedMoments, WindowMaximum,
+                                 interval_bin)
 from cw_ros.wind.weibull import RollingHistogram
 
 QUALITY_OK = 0
@@ -322,16 +323,16 @@ class RollingWindStatistics:
 
         win = self._win
         has_dir = not math.isnan(direction)
-        entry = Sample(t, u, has_dir,
-                       u * math.sin(direction) if has_dir else 0.0,
-                       u * math.cos(direction) if has_dir else 0.0,
-                       interval_bin(dt) if math.isfinite(dt) else -1,
-                       dt if (fast and win) else 0.0)  # a pair: its predecessor is in the window
+        entry = (t, u, has_dir,            # a plain tuple in Sample's layout (rolling.py)
+                 u * math.sin(direction) if has_dir else 0.0,
+                 u * math.cos(direction) if has_dir else 0.0,
+                 interval_bin(dt) if math.isfinite(dt) else -1,
+                 dt if (fast and win) else 0.0)  # a pair: its predecessor is in the window
         win.append(entry)
         deviation = self._moments.add(entry)   # u' against the trailing mean at this time
         self._directions.add(entry)
         self._coverage.add(entry)
-        self._crossings.add(t, deviation, entry.pair_dt > 0.0, cutoff)
+        self._crossings.add(t, deviation, entry[PAIR_DT] > 0.0, cutoff)
         self._hist.add(t, u)
         interval = math.floor(t / self.weibull_refit)
         if interval != self._refit_interval:   # the first sample of an interval: refit
@@ -341,9 +342,9 @@ class RollingWindStatistics:
 
     def _evict(self, cutoff):
         win = self._win
-        if win and win[0].stamp <= cutoff:
+        if win and win[0][STAMP] <= cutoff:
             moments, directions, coverage = self._moments, self._directions, self._coverage
-            while win and win[0].stamp <= cutoff:
+            while win and win[0][STAMP] <= cutoff:
                 entry = win.popleft()
                 moments.evict(entry)
                 directions.evict(entry)
@@ -409,7 +410,7 @@ class RollingWindStatistics:
                                 self.stamp)
         mean = self._moments.mean()
         std = self._moments.std()
-        span = self._win[-1].stamp - self._win[0].stamp
+        span = self._win[-1][STAMP] - self._win[0][STAMP]
         pair_time = self._coverage.pair_time
         fast_enough = pair_time > 0.0 and pair_time >= 0.5 * span
         ti = std / mean if (fast_enough and mean > 0) else nan
