@@ -244,6 +244,42 @@ def test_scalar_fast_path_equals_the_array_path_at_random_points(name, u, v, a, 
         assert x == pytest.approx(float(y[0]), rel=1e-12, abs=1e-300)
 
 
+@settings(max_examples=300, deadline=None)
+@given(name=st.sampled_from(["car", "van", "bus", "truck", "car_trailer", "car_light_trailer",
+                             "train"]),
+       u=st.floats(0.0, 60.0), a=st.floats(-np.pi / 2, np.pi / 2), level=st.floats(-5.0, 0.0),
+       wet=st.booleans(), upper=st.booleans())
+def test_speed_limit_scan_agrees_with_scipy_on_the_shipped_surfaces(name, u, a, level, wet,
+                                                                    upper):
+    """max_vehicle_speed (its node-column fast path inside the grid, the array path outside)
+    against the scan done with scipy's RegularGridInterpolator on log P: the speed before
+    the first scanned speed (0.25 m/s apart, plus the grid's nodes) where P_G > p.  Angles
+    as the engine asks them, folded into the surfaces' [-pi/2, pi/2]."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    s = _shipped(name)
+    condition = s.conditions[-1] if wet else s.conditions[0]
+    p = 10.0 ** level
+    got = s.max_vehicle_speed(p, u, a, condition, upper=upper)
+    scan = np.union1d(np.arange(s.vehicle_speed[0], s.vehicle_speed[-1], 0.25), s.vehicle_speed)
+    table = (s.probability_upper_table if upper else s.probability_table)[
+        ..., s.conditions.index(condition)]
+    if u > s.mean_speed[-1]:   # above the grid: the surface's documented conservative value
+        values = np.maximum(s.above_range_probability, np.exp(RegularGridInterpolator(
+            (s.mean_speed, s.vehicle_speed, s.wind_angle),
+            np.log(np.maximum(table, PROBABILITY_FLOOR)))((s.mean_speed[-1], scan, a)))) \
+            if upper else np.full(scan.size, s.above_range_probability)
+    else:
+        ref = RegularGridInterpolator((s.mean_speed, s.vehicle_speed, s.wind_angle),
+                                      np.log(np.maximum(table, PROBABILITY_FLOOR)))
+        values = np.exp(ref(np.column_stack([np.full(scan.size, max(u, s.mean_speed[0])),
+                                             scan, np.full(scan.size, a)])))
+    above = np.nonzero(values > p)[0]
+    expected = float(s.vehicle_speed[-1]) if above.size == 0 else \
+        (np.nan if above[0] == 0 else float(scan[above[0] - 1]))
+    assert got == expected or (np.isnan(got) and np.isnan(expected))
+
+
 _SHIPPED_CACHE = {}
 
 

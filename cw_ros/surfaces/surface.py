@@ -151,6 +151,7 @@ class Surface:
         # a dozen single points per decision; numpy's per-call overhead dominated there)
         self._axes_list = tuple(x.tolist() for x in (self.mean_speed, self.vehicle_speed,
                                                      self.wind_angle))
+        self._scans = {}   # step -> the speed scan of max_vehicle_speed and its v0 cells
 
     @staticmethod
     def _check_metadata(metadata):
@@ -424,16 +425,40 @@ class Surface:
             raise ValueError(f"step must be finite and > 0, got {step!r}")
         if not (np.isfinite(u0) and np.isfinite(alpha_w)):
             return float("nan")
-        lo, hi = self.vehicle_speed[0], self.vehicle_speed[-1]
-        scan = np.union1d(np.arange(lo, hi, step), self.vehicle_speed)
-        values = self.probability(np.full(scan.size, float(u0)), scan,
-                                  np.full(scan.size, float(alpha_w)), condition)[1 if upper else 0]
+        hi = self.vehicle_speed[-1]
+        pick = 1 if upper else 0
+        scan, iv, tv = self._speed_scan(float(step))
+        u0, alpha_w = float(u0), float(alpha_w)
+        axis_u, _, axis_a = self._axes_list
+        if 0.0 <= u0 <= axis_u[-1] and axis_a[0] <= alpha_w <= axis_a[-1]:
+            # inside the grid the interpolant at the v0 nodes is bilinear in (u0, alpha_w) and
+            # linear in v0 between them: one node column, then the scan (the live engine asks
+            # this on every RESTRICTED assessment; the general path cost ~10x more)
+            (iu, tu), (ia, ta) = _locate_scalar(axis_u, u0), _locate_scalar(axis_a, alpha_w)
+            t = self._log[self.condition_index(condition), iu:iu + 2, :, ia:ia + 2, pick]
+            nodes = ((1.0 - tu) * ((1.0 - ta) * t[0, :, 0] + ta * t[0, :, 1])
+                     + tu * ((1.0 - ta) * t[1, :, 0] + ta * t[1, :, 1]))
+            values = np.exp((1.0 - tv) * nodes[iv] + tv * nodes[iv + 1])
+        else:
+            values = self.probability(np.full(scan.size, u0), scan, np.full(scan.size, alpha_w),
+                                      condition)[pick]
         above = np.nonzero(values > p)[0]
         if above.size == 0:
             return float(hi)
         if above[0] == 0:
             return float("nan")
         return float(scan[above[0] - 1])
+
+    def _speed_scan(self, step):
+        """The speeds :meth:`max_vehicle_speed` scans at ``step`` and their v0 cells, cached."""
+        cached = self._scans.get(step)
+        if cached is None:
+            if len(self._scans) >= 8:   # callers use one or two steps; bound the memory
+                self._scans.clear()
+            lo, hi = self.vehicle_speed[0], self.vehicle_speed[-1]
+            scan = np.union1d(np.arange(lo, hi, step), self.vehicle_speed)
+            cached = self._scans[step] = (scan, *_locate(self.vehicle_speed, scan))
+        return cached
 
     def __repr__(self):
         return (f"Surface({self.vehicle_class!r}, u0 {self.mean_speed[0]:g}..."
