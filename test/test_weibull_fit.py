@@ -9,6 +9,7 @@ own tolerance).
 """
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -93,3 +94,34 @@ def test_window_fits_equal_the_rolling_histogram_bit_for_bit():
         k, b = want[r]
         assert (s, c) == (k, b) or (math.isnan(s) and math.isnan(k)), r
     assert histogram_fit(hist.counts, 0.1) == hist.fit()
+
+
+WARM_UP_CHECK = """
+import math
+from cw_ros.wind import weibull
+from cw_ros.wind.statistics import RollingWindStatistics
+assert not weibull.histogram_fit.signatures
+shape, scale = weibull.warm_up()
+assert math.isfinite(shape) and math.isfinite(scale)
+signatures = list(weibull.histogram_fit.signatures)
+assert len(signatures) == 1, signatures
+stats = RollingWindStatistics(window=600.0)
+for i in range(400):     # past weibull_min_samples, across a refit boundary
+    stats.update(60.0 * 1000 + 0.5 * i, 5.0 + math.sin(i), 1.0, math.nan)
+assert math.isfinite(stats.weibull()[0])
+assert list(weibull.histogram_fit.signatures) == signatures, weibull.histogram_fit.signatures
+"""
+
+
+def test_warm_up_compiles_the_signature_the_live_statistics_fit_with():
+    """A node's start-up compiles the fit (weibull.warm_up) so its first minute of samples does
+    not wait 0.3-0.7 s for numba: useless unless it is the specialisation the live statistics
+    call.  In a fresh interpreter: nothing compiled before, one signature after the warm-up,
+    and a fit by RollingWindStatistics adds none."""
+    import subprocess
+    import sys
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "-c", WARM_UP_CHECK], cwd=root, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]

@@ -28,6 +28,7 @@ from cw_ros.nodes.common import (SENSOR_QOS, STATISTICS_QOS, StartupError, clock
                                  statistics_message)
 from cw_ros.warning.chain import StatisticsSettings, build_scheduler
 from cw_ros.warning.site import SiteConfigError, load_site
+from cw_ros.wind import weibull
 from cw_ros.wind.statistics import QUALITY_OK, QUALITY_STALE
 
 
@@ -75,6 +76,7 @@ class WindStatsNode(ManagedNode):
                 future_tolerance))
         except (SiteConfigError, OSError, ValueError) as exc:
             raise StartupError(f"wind_stats: {exc}") from exc
+        weibull.warm_up()   # the compiled fit now, not in the first minute of samples
         stats = self.scheduler.statistics
         self.publisher = self.create_lifecycle_publisher(WindStatistics, self.topic,
                                                          STATISTICS_QOS)

@@ -268,3 +268,17 @@ class RollingHistogram:
     def fit(self):
         """Weibull ``(shape, scale)`` of the window's histogram (eq. 2.18-2.19)."""
         return histogram_fit(self.counts, self.resolution)
+
+
+def warm_up():
+    """Compile (or load from numba's cache) the live fit now.
+
+    For a node's start-up: otherwise the first fit of a running node, within its first minute,
+    stops the process for 0.3-0.7 s (measured on this project's 2-core machine) while samples
+    and warnings wait.  The same argument types as :meth:`RollingHistogram.fit`.
+    """
+    histogram = RollingHistogram(60.0, 0.01, 1.0)
+    for i in range(3):
+        histogram.add(float(i), 0.25 * (i + 1))
+    return histogram.fit()
+
