@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+_NUMBERS = (float, int)          # plain scalars (numpy's float64 is a float): the scalar path
 PROBABILITY_FLOOR = 1e-12       # below any P_G a warning scheme acts on; keeps log finite
 ABOVE_RANGE_DEFAULT = 1.0
 REQUIRED_METADATA = ("model", "model_version", "reference_height", "roughness_length")
@@ -152,6 +153,7 @@ class Surface:
         self._axes_list = tuple(x.tolist() for x in (self.mean_speed, self.vehicle_speed,
                                                      self.wind_angle))
         self._scans = {}   # step -> the speed scan of max_vehicle_speed and its v0 cells
+        self._log_lists = self._log.tolist()   # the same, nested lists, for the scalar path
 
     @staticmethod
     def _check_metadata(metadata):
@@ -234,7 +236,9 @@ class Surface:
         docstring.
         """
         ic = self.condition_index(condition)
-        if np.ndim(u0) == 0 and np.ndim(v0) == 0 and np.ndim(alpha_w) == 0:
+        plain = isinstance(u0, _NUMBERS) and isinstance(v0, _NUMBERS) and \
+            isinstance(alpha_w, _NUMBERS)
+        if plain or (np.ndim(u0) == 0 and np.ndim(v0) == 0 and np.ndim(alpha_w) == 0):
             scalar = self._probability_scalar(ic, float(u0), float(v0), float(alpha_w))
             if scalar is not None:
                 return scalar
@@ -274,16 +278,18 @@ class Surface:
             return self.above_range_probability, max(self.above_range_probability, up)
         (iu, tu), (iv, tv), (ia, ta) = (_locate_scalar(axis_u, u), _locate_scalar(axis_v, v),
                                         _locate_scalar(axis_a, a))
-        block = self._log[ic, iu:iu + 2, iv:iv + 2, ia:ia + 2].tolist()
-        out = [0.0, 0.0]
+        table = self._log_lists[ic]
+        p = up = 0.0
         for du, wu in ((0, 1.0 - tu), (1, tu)):
+            plane = table[iu + du]
             for dv, wv in ((0, 1.0 - tv), (1, tv)):
+                row = plane[iv + dv]
                 for da, wa in ((0, 1.0 - ta), (1, ta)):
                     w = wu * wv * wa
-                    corner = block[du][dv][da]
-                    out[0] += w * corner[0]
-                    out[1] += w * corner[1]
-        return math.exp(out[0]), math.exp(out[1])
+                    corner = row[ia + da]
+                    p += w * corner[0]
+                    up += w * corner[1]
+        return math.exp(p), math.exp(up)
 
     def _node_column(self, ic, v, a, pick):
         """P at every u0 node for one (v0, alpha_w) inside the grid, shape (n_u, 1); else None.
