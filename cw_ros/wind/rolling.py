@@ -42,10 +42,10 @@ class Sample(NamedTuple):
 
 # The window holds plain tuples in Sample's layout, read by these indices (a Sample instance
 # reads the same).  Not Sample instances: CPython's cyclic GC untracks a plain tuple of numbers
-# at its first collection, never an instance of a tuple subclass, and a 10-min window of 20
-# anemometers at 50 Hz holds 600 000 entries; as Sample instances every full collection of the
-# live process walked them all (0.1-0.3 s, the warnings waiting behind it; measured with
-# ``bench/bench_gc.py``).
+# at its first collection, never an instance of a tuple subclass, and 20 anemometers' 10-min
+# windows at 50 Hz hold 600 000 entries.  As Sample instances they stayed tracked and while the
+# windows filled the live process stopped for six full collections of up to 0.24 s, the
+# warnings waiting behind them; as plain tuples for two of up to 0.07 s (bench/bench_gc.py).
 STAMP, SPEED, HAS_DIRECTION, SIN_PART, COS_PART, INTERVAL_BIN, PAIR_DT = range(7)
 
 
@@ -165,7 +165,7 @@ class Coverage:
     - A histogram of the sample intervals: the median interval ``dt_med`` gives the count a
       full window would hold, ``window / dt_med``, in O(number of bins) without sorting.
     - The total duration of the window's pairs (two consecutive samples, the later one fast):
-      a pair's interval is carried by its later sample (``Sample[PAIR_DT]``) and leaves the
+      a pair's interval is carried by its later sample (its ``pair_dt``) and leaves the
       window with its earlier sample, so :meth:`evict` also takes the window's new oldest
       entry, whose pair with the evicted one has gone.
     """
