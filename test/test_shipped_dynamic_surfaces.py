@@ -21,7 +21,7 @@ from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "config" / "surfaces"
 STAGED = SHIPPED / "dynamic"
-STAGED_CLASSES = ("car", "truck", "van")   # the road classes built so far
+STAGED_CLASSES = ("bus", "car", "truck", "van")   # the road classes built so far
 
 pytestmark = pytest.mark.slow
 
@@ -72,9 +72,11 @@ def test_a_column_of_the_shipped_train_surface_rebuilds_to_the_same_values(index
 
 # the new code of road model 0.3: the truck standing (v0 = 0, alpha_w 0, dry) and at 20 km/h
 # (alpha_w 30 deg, wet; 2 ms for the truck from 10 km/h), the van and the car standing
-# (alpha_w 0, dry; the car's build was resumed with two workers after 49 of its 208 columns)
+# (alpha_w 0, dry; the car's build was resumed with two workers after 49 of its 208 columns),
+# the bus standing (built in three runs over two sessions: 75, 48 and 85 columns)
 @pytest.mark.parametrize("name, index", [("truck", (0, 6, 0)), ("truck", (1, 8, 1)),
-                                         ("van", (0, 6, 0)), ("car", (0, 6, 0))])
+                                         ("van", (0, 6, 0)), ("car", (0, 6, 0)),
+                                         ("bus", (0, 6, 0))])
 def test_a_column_of_each_staged_road_surface_rebuilds_to_the_same_values(name, index,
                                                                            tmp_path):
     shipped, expected = _rebuilt_column(STAGED / f"{name}.npz", name, index, tmp_path)
