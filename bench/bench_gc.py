@@ -21,8 +21,8 @@ later full collection costs, whatever triggers it).  A third run freezes the obj
 once the statistics are built (``gc.freeze()``, as ``cw_ros.nodes.common.spin_nodes`` does once
 the nodes are started): the windows' deques are then never walked.
 
-.venv/bin/python bench/bench_gc.py [MINUTES]   (minutes of data, default 40; each run takes
-about 10 s of CPU per 10 min of data on this machine)
+.venv/bin/python bench/bench_gc.py [MINUTES]   (minutes of data, default 40; each of the three runs
+takes about 4 s of CPU per 10 min of data on this machine)
 """
 
 import gc

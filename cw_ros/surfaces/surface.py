@@ -439,7 +439,7 @@ class Surface:
         if 0.0 <= u0 <= axis_u[-1] and axis_a[0] <= alpha_w <= axis_a[-1]:
             # inside the grid the interpolant at the v0 nodes is bilinear in (u0, alpha_w) and
             # linear in v0 between them: one node column, then the scan (the live engine asks
-            # this on every RESTRICTED assessment; the general path cost ~10x more)
+            # this on every RESTRICTED assessment; the general path cost ~25x more)
             (iu, tu), (ia, ta) = _locate_scalar(axis_u, u0), _locate_scalar(axis_a, alpha_w)
             t = self._log[self.condition_index(condition), iu:iu + 2, :, ia:ia + 2, pick]
             nodes = ((1.0 - tu) * ((1.0 - ta) * t[0, :, 0] + ta * t[0, :, 1])
