@@ -20,6 +20,8 @@ Prints, in one run per configuration:
   WindStatistics, p50 and p99 over every anemometer;
 - sample -> WindWarning on a change: the same for the WindWarning whose levels differ from the
   previous one (the decisions the signs act on; heartbeats are not counted), n >= 100;
+  each with its maximum too (a stop of the process, such as a compile at the first Weibull
+  fit, shows there first);
 - the DDS one-way baseline in the same run, under the same load: a WindSample from this
   process to the listener every 20 ms, stamped when published, from arrival;
 - CPU of the chain's process(es) (user + system from /proc, % of one core) and memory, and
@@ -160,7 +162,7 @@ def percentiles(values):
     if not values.size:
         return "(none)"
     return f"p50 {np.percentile(values, 50):7.2f} ms   p99 {np.percentile(values, 99):7.2f} ms" \
-           f"   (n = {values.size})"
+           f"   max {values.max():7.2f} ms   (n = {values.size})"
 
 
 def start(folder, name, *args):
