@@ -169,9 +169,10 @@ def spin_nodes(factories, args=None, events=False):
             executor.add_node(node)
         # What exists now stays for the process's life (modules, the site, the statistics'
         # windows): frozen, the cyclic collector never walks it again, so a full collection
-        # while a warning waits costs ~15 ms instead of ~100 ms with 20 full 10-min windows
-        # (bench/bench_gc.py).  Cyclic garbage among these objects would never be freed: only
-        # a node reconfigured at run time drops any, once.
+        # while a warning waits costs about 25 ms instead of 100 ms with 20 full 10-min windows
+        # (bench/bench_gc.py, on the 2-core development machine under load).  Cyclic garbage
+        # among these objects would never be freed: only a node reconfigured at run time drops
+        # any, once.
         gc.freeze()
         if events and nodes:
             nodes[0].get_logger().info(f"executor: {type(executor).__name__}")
