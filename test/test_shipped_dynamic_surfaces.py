@@ -110,3 +110,23 @@ def test_every_shipped_dynamic_surface_records_what_made_it():
         assert dataclasses.asdict(settings) == meta["samples"]["settings"]
         assert meta["samples"]["limit_state_calls"] > 0 and meta["max_cov"] >= 0
         assert {"command", "code_version", "workers"} <= set(meta["provenance"])
+
+
+def _critical_at_10m(name, condition, v0_kmh, alpha_deg, level=1e-2):
+    """Critical u0 of a staged surface at P_G = ``level``, converted to a 10-m anemometer."""
+    s = load_surface(STAGED / f"{name}.npz")
+    u = s.critical_wind_speed(level, v0_kmh / 3.6, np.radians(alpha_deg), condition)
+    z, z0 = s.metadata["reference_height"], s.metadata["roughness_length"]
+    return u * np.log(10.0 / z0) / np.log(z / z0)
+
+
+def test_the_staged_road_surfaces_order_as_the_text_states():
+    """Section 7.3, dry, 60 km/h: the van is more sensitive than the bus (figure 7.9, line
+    2656), the truck (at alpha_w 30 deg, figure 7.9) more than the car (line 2654).  Compared
+    at a 10-m anemometer (the classes' u0 are at different heights), P_G = 1e-2, the estimate.
+    The text's third statement, the car far the least sensitive, is not asserted: the dynamic
+    car and bus are within about 1 m/s of each other and their order turns with the speed and
+    the level (README, engineer.md), inside the estimates' spread."""
+    assert _critical_at_10m("van", "dry", 60, 0) < _critical_at_10m("bus", "dry", 60, 0)
+    assert _critical_at_10m("truck", "dry", 60, 30) < _critical_at_10m("car", "dry", 60, 0)
+
