@@ -17,6 +17,7 @@ import pytest
 
 from cw_ros.surfaces import dynamic, load_surface
 from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
+from cw_ros.wind.profile import convert_height
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "config" / "surfaces"
@@ -116,8 +117,8 @@ def _critical_at_10m(name, condition, v0_kmh, alpha_deg, level=1e-2):
     """Critical u0 of a staged surface at P_G = ``level``, converted to a 10-m anemometer."""
     s = load_surface(STAGED / f"{name}.npz")
     u = s.critical_wind_speed(level, v0_kmh / 3.6, np.radians(alpha_deg), condition)
-    z, z0 = s.metadata["reference_height"], s.metadata["roughness_length"]
-    return u * np.log(10.0 / z0) / np.log(z / z0)
+    return convert_height(u, s.metadata["reference_height"], 10.0,
+                          s.metadata["roughness_length"])
 
 
 def test_the_staged_road_surfaces_order_as_the_text_states():
