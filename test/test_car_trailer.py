@@ -6,8 +6,8 @@ import pytest
 from scipy import integrate
 
 from cw_ros.aero.relative_wind import relative_wind
-from cw_ros.vehicles.car_trailer import (HISTORY, N_STATES, CarTrailer, reference_rhs,
-                                         reference_wheel_loads, simulate)
+from cw_ros.vehicles.car_trailer import (HISTORY, N_STATES, CarTrailer, _hitch_solve,
+                                         reference_rhs, reference_wheel_loads, simulate)
 from cw_ros.vehicles.driver import PIDDriver
 from cw_ros.vehicles.failure_modes import quasi_static_axle_loads, road_performance
 from cw_ros.vehicles.road_vehicle import ramped_wind
@@ -84,6 +84,48 @@ def test_kernel_agrees_with_solve_ivp_rk45(combination):
     for col, row in (("y", 0), ("psi", 1), ("hitch_angle", 4)):
         scale = np.abs(sol.y[row]).max()
         assert np.abs(h[:, COL[col]] - sol.y[row]).max() < 0.005 * scale
+
+
+def full_hitch_system(m, kc, jc, iz, c, mt, kt, jt, izt, d, sd, cd):
+    """The moving combination's 10 x 10 matrix, row by row as the module notes write it."""
+    a = np.zeros((10, 10))
+    # unknowns: v', r', a_tx, a_ty, r_t', H_x, H_y, F_drive, phi_c'', phi_t''
+    a[0, [0, 6, 8]] = m, -1.0, kc
+    a[1, [5, 7]] = -1.0, -1.0
+    a[2, [1, 6]] = iz, c
+    a[3, [0, 8]] = kc, jc
+    a[4, [2, 5, 9]] = mt, 1.0, -kt * sd
+    a[5, [3, 6, 9]] = mt, 1.0, kt * cd
+    a[6, [2, 3, 9]] = -kt * sd, kt * cd, jt
+    a[7, [4, 5, 6]] = izt, -d * sd, d * cd
+    a[8, [2, 4]] = 1.0, -d * sd
+    a[9, [0, 1, 3, 4]] = -1.0, c, 1.0, d * cd
+    return a
+
+
+def test_hitch_elimination_equals_the_full_systems_solution(combination):
+    """``_hitch_solve`` against LAPACK on the full system, the combination's own inertias
+    (and perturbed ones) at hitch angles up to 80 degrees."""
+    car, trailer = combination.car, combination.trailer
+    c = car.cg_to_rear_axle + combination.e1
+    d = trailer.cg_to_front_axle + combination.e2
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        f = rng.uniform(0.5, 1.5, 8)
+        kc = car.sprung_mass * car.cg_height * f[0]
+        kt = trailer.sprung_mass * trailer.cg_height * f[1]
+        coeffs = (car.mass * f[2], kc, car.roll_inertia * f[3] + kc * car.cg_height,
+                  car.yaw_inertia * f[4], c, trailer.mass * f[5], kt,
+                  trailer.roll_inertia * f[6] + kt * trailer.cg_height,
+                  trailer.yaw_inertia * f[7], d)
+        hitch = rng.uniform(-1.4, 1.4)
+        coeffs += (np.sin(hitch), np.cos(hitch))
+        rhs = rng.normal(0.0, 1.0, 10) * np.array([3e3, 3e3, 5e3, 2e3, 2e3, 2e3, 1e3, 3e3, 2.0,
+                                                   2.0])
+        sol = np.empty(10)
+        _hitch_solve(*coeffs, *rhs, sol)
+        np.testing.assert_allclose(sol, np.linalg.solve(full_hitch_system(*coeffs), rhs),
+                                   rtol=1e-9, atol=1e-9 * np.abs(sol).max())
 
 
 def test_fixed_step_converges(combination):
