@@ -87,12 +87,11 @@ from cw_ros.aero.coefficients import coefficients_for
 from cw_ros.vehicles.driver import DERIVATIVE_FILTER, STEER_LIMIT, PIDDriver
 from cw_ros.vehicles.failure_modes import axle_roll_stiffness
 from cw_ros.vehicles.road_vehicle import (AIR_DENSITY, GRAVITY, OFFSET_VALID, ROLL_VALID,
-                                          STANDING_DRIFT, YAW_VALID, _fold, _interp,
-                                          _side_form, _speed_at, check_acceleration, check_case,
-                                          check_wind_batch, driver_for, sample_steps,
-                                          slowest_speed)
+                                          STANDING_DRIFT, YAW_VALID, _interp, _speed_at,
+                                          check_acceleration, check_case, check_wind_batch,
+                                          driver_for, sample_steps, slowest_speed)
 from cw_ros.vehicles.integration_step import stable_step
-from cw_ros.vehicles.tyres import dugoff_lateral
+from cw_ros.vehicles.tyres import dugoff_lateral_tan
 
 N_STATES = 13
 (X_Y, X_PSI, X_V, X_R, X_D, X_RT, X_PHC, X_PHCD, X_PHT, X_PHTD, X_IY, X_IPSI, X_PSIF) = range(13)
@@ -101,8 +100,9 @@ N_STATES = 13
  U_AREA, U_HREF, U_LREF, U_CS90, U_CSB, U_CL0, U_CL90, U_CMX90, U_CMXB, U_CMY0, U_CMY90,
  U_CMZ45, U_CD0, U_FS, U_FL, U_FMX, U_FMY, U_FMZ, U_FD) = range(34)
 UNIT = 34
-G_E1, G_E2, G_RHO, G_V, G_MU, G_ALPHA, G_AC, G_TA, G_STAND = range(2 * UNIT, 2 * UNIT + 9)
-N_PARAMS = 2 * UNIT + 9
+(G_E1, G_E2, G_RHO, G_V, G_MU, G_ALPHA, G_AC, G_TA, G_STAND, G_SIN_ALPHA,
+ G_COS_ALPHA) = range(2 * UNIT, 2 * UNIT + 11)
+N_PARAMS = 2 * UNIT + 11
 N_REC = 11      # _rhs's record: u, trailer side, steer, y_trailer, sums, V, four axle forces
 PERFORMANCE = ("min_load_ratio_front", "min_load_ratio_rear", "max_abs_y", "max_abs_psi",
                "max_tyre_utilisation", "car_min_load_ratio_front", "car_min_load_ratio_rear")
@@ -217,35 +217,45 @@ class CarTrailer:
                 raise ValueError(f"{name} must be 6 finite values >= 0, got {f!r}")
         return np.concatenate([self.car.block(car_factors), self.trailer.block(trailer_factors),
                                [self.e1, self.e2, air_density, speed, friction, alpha_w,
-                                acceleration, onset, 1.0 if standing else 0.0]])
+                                acceleration, onset, 1.0 if standing else 0.0,
+                                math.sin(alpha_w), math.cos(alpha_w)]])
 
 
 @njit(cache=True)
-def _unit_aero(p, o, psi, vxb, vyb, u, alpha_w, rho, out):
+def _unit_aero(p, o, c, s, vxb, vyb, u, rho, out):
     """Six loads of one unit (offset ``o`` in ``p``).
 
-    From its heading and CG velocity in its own axes: ``out`` = drag, side, lift, M_x, M_y and
-    M_z about the CG.
+    From the cosine and sine of its heading and its CG velocity in its own axes: ``out`` =
+    drag, side, lift, M_x, M_y and M_z about the CG.
     """
-    c, s = math.cos(psi), math.sin(psi)
-    ax = -u * math.sin(alpha_w) - (vxb * c - vyb * s)
-    ay = u * math.cos(alpha_w) - (vxb * s + vyb * c)
+    ax = -u * p[G_SIN_ALPHA] - (vxb * c - vyb * s)        # the wind from alpha_w
+    ay = u * p[G_COS_ALPHA] - (vxb * s + vyb * c)
     a_long = ax * c + ay * s
     a_lat = -ax * s + ay * c
-    beta = math.atan2(a_lat, -a_long)
-    qa = 0.5 * rho * (a_long * a_long + a_lat * a_lat) * p[o + U_AREA]
-    pf = _fold(beta)
-    sp2 = math.sin(pf) ** 2
-    sgn = 1.0 if beta >= 0.0 else -1.0
-    side = sgn * p[o + U_FS] * qa * _side_form(p[o + U_CS90], p[o + U_CSB], pf)
-    out[0] = p[o + U_FD] * qa * p[o + U_CD0] * math.cos(abs(beta))
+    a2 = a_long * a_long + a_lat * a_lat
+    qa = 0.5 * rho * a2 * p[o + U_AREA]
+    if a2 == 0.0:
+        for j in range(6):
+            out[j] = 0.0
+        return
+    # beta = atan2(a_lat, -a_long), eq. 3.x, and its folded angle pf in [0, pi/2] by their
+    # sines and cosines: no angle is needed
+    a_abs = math.sqrt(a2)
+    sin_pf = abs(a_lat) / a_abs           # sin(pf) = |sin beta|
+    cos_pf = abs(a_long) / a_abs          # cos(pf) = |cos beta|
+    cos_b = -a_long / a_abs               # cos |beta|
+    sin2pf = 2.0 * sin_pf * cos_pf
+    sp2 = sin_pf * sin_pf
+    sgn = 1.0 if a_lat >= 0.0 else -1.0
+    side = sgn * p[o + U_FS] * qa * p[o + U_CS90] * sin_pf * (1.0 + p[o + U_CSB] * sin2pf)
+    out[0] = p[o + U_FD] * qa * p[o + U_CD0] * cos_b
     out[1] = side
     out[2] = p[o + U_FL] * qa * (p[o + U_CL0] + (p[o + U_CL90] - p[o + U_CL0]) * sp2)
-    out[3] = sgn * p[o + U_FMX] * qa * p[o + U_HREF] * _side_form(p[o + U_CMX90],
-                                                                  p[o + U_CMXB], pf)
+    out[3] = (sgn * p[o + U_FMX] * qa * p[o + U_HREF] * p[o + U_CMX90] * sin_pf
+              * (1.0 + p[o + U_CMXB] * sin2pf))
     out[4] = p[o + U_FMY] * qa * p[o + U_HREF] * (p[o + U_CMY0]
                                                   + (p[o + U_CMY90] - p[o + U_CMY0]) * sp2)
-    mz = sgn * p[o + U_FMZ] * qa * p[o + U_LREF] * p[o + U_CMZ45] * math.sin(2.0 * abs(beta))
+    mz = sgn * p[o + U_FMZ] * qa * p[o + U_LREF] * p[o + U_CMZ45] * 2.0 * sin_pf * cos_b
     out[5] = mz - 0.5 * (p[o + U_LR] - p[o + U_LF]) * side
 
 
@@ -284,6 +294,7 @@ def _unit_tyres(p, o, vxb, vyb, ru, delta, phi, phid, aero, mu, fz, out, a_x):
     """
     lf, lr, T = p[o + U_LF], p[o + U_LR], p[o + U_T]
     m_susp = _unit_loads(p, o, phi, phid, aero, fz, a_x)
+    cs, sn = (math.cos(delta), math.sin(delta)) if delta != 0.0 else (1.0, 0.0)
     sfx = 0.0
     sfy = 0.0
     mz = 0.0
@@ -291,15 +302,19 @@ def _unit_tyres(p, o, vxb, vyb, ru, delta, phi, phid, aero, mu, fz, out, a_x):
         is_front = i < 2
         xw = lf if is_front else -lr
         yw = 0.5 * T if i % 2 == 0 else -0.5 * T
-        steer = delta if is_front else 0.0
+        c_st, s_st = (cs, sn) if is_front else (1.0, 0.0)
         ux = vxb - yw * ru
         uy = vyb + xw * ru
-        alpha = steer - math.atan2(uy, ux)
-        u_wx = ux * math.cos(steer) + uy * math.sin(steer)
+        u_wx = ux * c_st + uy * s_st
+        if u_wx > 0.0:
+            # tan(steer - atan2(uy, ux)) without the angles: the wheel's velocity in its plane
+            tan_a = (ux * s_st - uy * c_st) / u_wx
+        else:
+            tan_a = math.tan((delta if is_front else 0.0) - math.atan2(uy, ux))
         ca = p[o + U_CAF] if is_front else p[o + U_CAR]
-        fyw = dugoff_lateral(alpha, fz[i], mu, ca, u_wx, p[o + U_KR])
-        fx = -fyw * math.sin(steer)
-        fy = fyw * math.cos(steer)
+        fyw = dugoff_lateral_tan(tan_a, fz[i], mu, ca, u_wx, p[o + U_KR])
+        fx = -fyw * s_st
+        fy = fyw * c_st
         sfx += fx
         sfy += fy
         mz += xw * fy - yw * fx
@@ -459,8 +474,9 @@ def _standing_rhs(t, x, p, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
     oc, ot = 0, UNIT
     aero_c = work[0:6]
     aero_t = work[6:12]
-    _unit_aero(p, oc, x[X_PSI], 0.0, 0.0, u, p[G_ALPHA], p[G_RHO], aero_c)
-    _unit_aero(p, ot, x[X_PSI] + x[X_D], 0.0, 0.0, u, p[G_ALPHA], p[G_RHO], aero_t)
+    psi_t = x[X_PSI] + x[X_D]
+    _unit_aero(p, oc, math.cos(x[X_PSI]), math.sin(x[X_PSI]), 0.0, 0.0, u, p[G_RHO], aero_c)
+    _unit_aero(p, ot, math.cos(psi_t), math.sin(psi_t), 0.0, 0.0, u, p[G_RHO], aero_t)
     m_c = _unit_loads(p, oc, x[X_PHC], x[X_PHCD], aero_c, fz_c, 0.0)
     m_t = _unit_loads(p, ot, x[X_PHT], x[X_PHTD], aero_t, fz_t, 0.0)
     msc, hc = p[oc + U_MS], p[oc + U_H]
@@ -499,12 +515,13 @@ def _rhs(t, x, p, gains, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
         _standing_rhs(t, x, p, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b)
         return
     V, a_x = _speed_at(t, p[G_V], p[G_AC], p[G_TA])
-    alpha_w, rho, mu = p[G_ALPHA], p[G_RHO], p[G_MU]
+    rho, mu = p[G_RHO], p[G_MU]
     oc, ot = 0, UNIT
     c = p[oc + U_LR] + p[G_E1]
     d = p[ot + U_LF] + p[G_E2]
     psi, v, r, dl, rt = x[X_PSI], x[X_V], x[X_R], x[X_D], x[X_RT]
-    ydot = V * math.sin(psi) + v * math.cos(psi)
+    cp, sp = math.cos(psi), math.sin(psi)
+    ydot = V * sp + v * cp
     course = psi + math.atan2(v, V)
     delta = 0.0
     if gains[6] != 0.0:
@@ -523,8 +540,8 @@ def _rhs(t, x, p, gains, wind, dt_in, dx, fz_c, fz_t, rec, work, a, b):
     aero_t = work[6:12]
     tyre_c = work[12:16]
     tyre_t = work[16:20]
-    _unit_aero(p, oc, psi, V, v, u, alpha_w, rho, aero_c)
-    _unit_aero(p, ot, psi + dl, vxt, vyt, u, alpha_w, rho, aero_t)
+    _unit_aero(p, oc, cp, sp, V, v, u, rho, aero_c)
+    _unit_aero(p, ot, cp * cd - sp * sd, sp * cd + cp * sd, vxt, vyt, u, rho, aero_t)
     _unit_tyres(p, oc, V, v, r, delta, x[X_PHC], x[X_PHCD], aero_c, mu, fz_c, tyre_c, a_x)
     _unit_tyres(p, ot, vxt, vyt, rt, 0.0, x[X_PHT], x[X_PHTD], aero_t, mu, fz_t, tyre_t, a_x)
     m, msc, hc = p[oc + U_M], p[oc + U_MS], p[oc + U_H]
@@ -773,7 +790,7 @@ def _plain_python(dispatcher):
     from cw_ros.vehicles import tyres
     names = {"_unit_aero": _unit_aero, "_unit_tyres": _unit_tyres, "_unit_loads": _unit_loads,
              "_standing_rhs": _standing_rhs, "_held_axles": _held_axles, "_interp": _interp,
-             "_fold": _fold, "_side_form": _side_form, "dugoff_lateral": tyres.dugoff_lateral,
+             "dugoff_lateral_tan": tyres.dugoff_lateral_tan,
              "_speed_at": _speed_at, "_solve_in_place": _solve_in_place,
              "_hitch_solve": _hitch_solve}
     namespace = dict(globals())

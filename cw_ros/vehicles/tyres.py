@@ -68,9 +68,16 @@ def dugoff_forces(slip, alpha, normal_load, friction, longitudinal_stiffness,
 def dugoff_lateral(alpha, normal_load, friction, cornering_stiffness, wheel_speed,
                    adhesion_reduction):
     """Lateral force of a free-rolling tyre (``S = 0`` in eq. 4.22-4.24), numba scalar form."""
+    return dugoff_lateral_tan(math.tan(alpha), normal_load, friction, cornering_stiffness,
+                              wheel_speed, adhesion_reduction)
+
+
+@njit(cache=True)
+def dugoff_lateral_tan(tan_a, normal_load, friction, cornering_stiffness, wheel_speed,
+                       adhesion_reduction):
+    """``dugoff_lateral`` from ``tan(alpha)`` (a kernel that has it without the angle)."""
     if normal_load <= 0.0:
         return 0.0
-    tan_a = math.tan(alpha)
     demand = cornering_stiffness * abs(tan_a)
     if demand == 0.0:
         return 0.0
