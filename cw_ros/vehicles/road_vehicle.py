@@ -133,7 +133,7 @@ from numba import njit, prange
 from cw_ros.aero.coefficients import coefficients_for
 from cw_ros.vehicles.driver import DERIVATIVE_FILTER, STEER_LIMIT, PIDDriver
 from cw_ros.vehicles.integration_step import stable_step
-from cw_ros.vehicles.tyres import dugoff_forces, dugoff_lateral
+from cw_ros.vehicles.tyres import dugoff_forces, dugoff_lateral_tan
 
 GRAVITY = 9.80665       # m/s^2, standard gravity
 AIR_DENSITY = 1.225     # kg/m^3, ISA sea level
@@ -149,8 +149,8 @@ _LEFT = np.array([1.0, -1.0, 1.0, -1.0])
 (P_M, P_MS, P_LF, P_LR, P_T, P_H, P_IX, P_IY, P_IZ, P_KSF, P_KSR, P_CSF, P_CSR, P_CAF, P_CAR,
  P_MUF, P_MUR, P_KTF, P_KTR, P_KR, P_AREA, P_HREF, P_LREF, P_CS90, P_CSB, P_CL0, P_CL90,
  P_CMX90, P_CMXB, P_CMY0, P_CMY90, P_CMZ45, P_CD0, P_RHO, P_V, P_MU, P_ALPHA, P_FS, P_FL,
- P_FMX, P_FMY, P_FMZ, P_FD, P_AC, P_TA, P_STAND) = range(46)
-N_PARAMS = 46
+ P_FMX, P_FMY, P_FMZ, P_FD, P_AC, P_TA, P_STAND, P_SIN_ALPHA, P_COS_ALPHA) = range(48)
+N_PARAMS = 48
 # state indices
 (S_Y, S_PSI, S_V, S_R, S_PHI, S_PHID, S_ZS, S_ZSD, S_TH, S_THD) = range(10)
 S_ZU, S_ZUD, S_IY, S_IPSI, S_PSIF = 10, 14, 18, 19, 20
@@ -267,6 +267,8 @@ class RoadVehicle:
         out[P_AC] = acceleration
         out[P_TA] = onset
         out[P_STAND] = 1.0 if standing else 0.0
+        out[P_SIN_ALPHA] = math.sin(alpha_w)        # once per run, not per evaluation
+        out[P_COS_ALPHA] = math.cos(alpha_w)
         return out
 
 
@@ -463,21 +465,6 @@ def _interp(series, t, dt):
 
 
 @njit(cache=True)
-def _side_form(c90, b, p):
-    return c90 * math.sin(p) * (1.0 + b * math.sin(2.0 * p))
-
-
-@njit(cache=True)
-def _fold(p):
-    p = abs(p) % (2.0 * math.pi)
-    if p > math.pi:
-        p = 2.0 * math.pi - p
-    if p > 0.5 * math.pi:
-        p = math.pi - p
-    return p
-
-
-@njit(cache=True)
 def _speed_at(t, v0, a, onset):
     """``v(t)`` and ``dv/dt`` (eq. 3.6 from ``onset``; ``speed_history``).
 
@@ -501,11 +488,11 @@ def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
     V_res^2, beta_w) and the wheel loads ``fz`` for the recorder; returns the steering angle.
     """
     speed, a_x = _speed_at(t, p[P_V], p[P_AC], p[P_TA])
-    alpha_w = p[P_ALPHA]
     lf, lr, T, h = p[P_LF], p[P_LR], p[P_T], p[P_H]
     m, ms = p[P_M], p[P_MS]
     psi, v, r, phi = x[S_PSI], x[S_V], x[S_R], x[S_PHI]
-    ydot = speed * math.sin(psi) + v * math.cos(psi)
+    cps, sps = math.cos(psi), math.sin(psi)
+    ydot = speed * sps + v * cps
     course = psi + math.atan2(v, speed)
     delta = 0.0
     if gains[6] != 0.0:
@@ -514,23 +501,31 @@ def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
              + gains[4] * x[S_IPSI] + gains[5] * rate)
         delta = min(max(-d, -STEER_LIMIT), STEER_LIMIT)
     u = _interp(wind, t, dt_in)
-    cps, sps = math.cos(psi), math.sin(psi)
-    ax = -u * math.sin(alpha_w) - (speed * cps - v * sps)
-    ay = u * math.cos(alpha_w) - (speed * sps + v * cps)
+    ax = -u * p[P_SIN_ALPHA] - (speed * cps - v * sps)
+    ay = u * p[P_COS_ALPHA] - (speed * sps + v * cps)
     a_long = ax * cps + ay * sps
     a_lat = -ax * sps + ay * cps
     beta = math.atan2(a_lat, -a_long)
-    qa = 0.5 * p[P_RHO] * (a_long * a_long + a_lat * a_lat) * p[P_AREA]
-    pf = _fold(beta)
-    sp2 = math.sin(pf) ** 2
+    a2 = a_long * a_long + a_lat * a_lat
+    qa = 0.5 * p[P_RHO] * a2 * p[P_AREA]
+    # the folded angle pf of beta in [0, pi/2] (_fold) by its sine and cosine, from the
+    # relative wind's components: sin pf = |sin beta|, cos pf = |cos beta|
+    a_abs = math.sqrt(a2)
+    sin_pf = abs(a_lat) / a_abs if a2 > 0.0 else 0.0
+    cos_pf = abs(a_long) / a_abs if a2 > 0.0 else 1.0
+    sin2pf = 2.0 * sin_pf * cos_pf
+    sp2 = sin_pf * sin_pf
     sgn = 1.0 if beta >= 0.0 else -1.0
-    side = sgn * p[P_FS] * qa * _side_form(p[P_CS90], p[P_CSB], pf)
+    side = sgn * p[P_FS] * qa * p[P_CS90] * sin_pf * (1.0 + p[P_CSB] * sin2pf)
     lift = p[P_FL] * qa * (p[P_CL0] + (p[P_CL90] - p[P_CL0]) * sp2)
-    m_x = sgn * p[P_FMX] * qa * p[P_HREF] * _side_form(p[P_CMX90], p[P_CMXB], pf)
+    m_x = sgn * p[P_FMX] * qa * p[P_HREF] * p[P_CMX90] * sin_pf * (1.0 + p[P_CMXB] * sin2pf)
     m_y = p[P_FMY] * qa * p[P_HREF] * (p[P_CMY0] + (p[P_CMY90] - p[P_CMY0]) * sp2)
-    m_z = sgn * p[P_FMZ] * qa * p[P_LREF] * p[P_CMZ45] * math.sin(2.0 * abs(beta))
+    # sin(2 |beta|) = 2 sin|beta| cos(beta), cos(beta) = -a_long / |a|
+    m_z = (sgn * p[P_FMZ] * qa * p[P_LREF] * p[P_CMZ45] * 2.0 * sin_pf
+           * (-a_long / a_abs if a2 > 0.0 else 1.0))
     m_z -= 0.5 * (lr - lf) * side
     standing = p[P_STAND] != 0.0
+    c_delta, s_delta = (math.cos(delta), math.sin(delta)) if delta != 0.0 else (1.0, 0.0)
     m_susp = 0.0
     sum_fs_front = 0.0
     sum_fs_rear = 0.0
@@ -557,14 +552,18 @@ def _rhs(t, x, p, gains, wind, road, dt_in, out, loads, fz):
             load = 0.0
         fz[i] = load
         if not standing:
-            steer = delta if front else 0.0
+            c_st, s_st = (c_delta, s_delta) if front else (1.0, 0.0)
             ux = speed - yw * r
             uy = v + xw * r
-            alpha = steer - math.atan2(uy, ux)
-            u_wx = ux * math.cos(steer) + uy * math.sin(steer)
-            fyw = dugoff_lateral(alpha, load, p[P_MU], ca, u_wx, p[P_KR])
-            fxb = -fyw * math.sin(steer)
-            fyb = fyw * math.cos(steer)
+            u_wx = ux * c_st + uy * s_st
+            if u_wx > 0.0:
+                # tan(steer - atan2(uy, ux)) from the wheel's velocity in its own plane
+                tan_a = (ux * s_st - uy * c_st) / u_wx
+            else:
+                tan_a = math.tan((delta if front else 0.0) - math.atan2(uy, ux))
+            fyw = dugoff_lateral_tan(tan_a, load, p[P_MU], ca, u_wx, p[P_KR])
+            fxb = -fyw * s_st
+            fyb = fyw * c_st
             sum_fy += fyb
             yaw_moment += xw * fyb - yw * fxb
         sum_fs += fs
