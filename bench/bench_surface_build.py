@@ -92,9 +92,11 @@ def project(name, n_columns):
         ia, ic = divmod(rest, len(conditions))
         with tempfile.TemporaryDirectory() as tmp:
             start, cpu = time.perf_counter(), time.process_time()
+            # the second angle inside [-90, 90] deg: below a positive one
+            twin = [-1e-3, 0.0] if alpha[ia] > 0.0 else [0.0, 1e-3]
             s = dynamic.build_dynamic_surface(vehicle, Path(tmp) / "s.npz", u0,
                                               v0[[iv, iv]] + [0.0, 0.1], alpha[[ia, ia]]
-                                              + [0.0, 1e-3], (conditions[ic],),
+                                              + twin, (conditions[ic],),
                                               preset["settings"], seed=1, workers=1)
             # 4 columns (2 v0 x 2 alpha_w, nearly the same): report per column
             walls.append((time.process_time() - cpu) / 4)

@@ -177,6 +177,12 @@ def test_any_junk_value_is_accepted_or_refused_with_a_site_error(key, value):
         pass
 
 
+def test_a_surface_path_with_a_nul_character_is_refused_naming_the_key():
+    # found by the test above (Hypothesis drew '\x00'): pathlib raised a bare ValueError
+    with pytest.raises(SiteConfigError, match=r"classes\.truck\.surface: must be a file path"):
+        site_from_dict(with_("classes.truck.surface", "trucks\x00.npz"))
+
+
 def test_a_key_given_twice_is_refused(tmp_path):
     path = tmp_path / "dup.yaml"
     path.write_text(yaml.safe_dump(BASE) + "hold_time: 600\nhold_time: 60\n")

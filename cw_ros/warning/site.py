@@ -266,6 +266,9 @@ def site_from_dict(data, path="<site>"):
                          lo_open=True)
         surface = c.get("surface", f"../surfaces/{name}.npz")
         r.string(surface, f"{key}.surface")
+        if "\x00" in surface:       # no file system takes it (pathlib raises ValueError)
+            r.fail(f"{key}.surface", f"must be a file path, got {short(surface)} (a NUL "
+                   "character)")
         parsed_classes.append(VehicleClassConfig(name, v_kmh / 3.6,
                                                  (path.parent / surface).resolve()))
 
