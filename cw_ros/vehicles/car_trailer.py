@@ -238,8 +238,8 @@ def _unit_aero(p, o, c, s, vxb, vyb, u, rho, out):
         for j in range(6):
             out[j] = 0.0
         return
-    # beta = atan2(a_lat, -a_long), eq. 3.x, and its folded angle pf in [0, pi/2] by their
-    # sines and cosines: no angle is needed
+    # beta = atan2(a_lat, -a_long), the relative wind angle beta_w of eq. 3.5, and its folded
+    # angle pf in [0, pi/2] by their sines and cosines: no angle is needed
     a_abs = math.sqrt(a2)
     sin_pf = abs(a_lat) / a_abs           # sin(pf) = |sin beta|
     cos_pf = abs(a_long) / a_abs          # cos(pf) = |cos beta|
