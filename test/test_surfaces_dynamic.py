@@ -522,6 +522,32 @@ def test_wind_along_the_road_is_exactly_safe_and_its_bound_is_zero():
     assert below["pf"] == 0.0 and below["upper"] == 0.0
 
 
+def test_a_margin_one_ulp_apart_still_counts_as_constant(monkeypatch):
+    # the car with trailer, wind from ahead (alpha_w +90 deg), 80 km/h, dry, u0 50 m/s, the
+    # staged build's seed and settings: its samples give the margin 0.2 or 0.19999999999999998
+    # (the kernel's rounding).  Exact equality took that for a stagnated subset simulation and
+    # stored the zero-failure bound 3 / 200 = 1.5e-2 for the whole column (monotone in u0),
+    # which the risk policy reads as a warning at any wind along the road (seen in a backtest:
+    # the car advised at alpha_w 89 deg with P_G 1e-12 and the bound 5e-3)
+    ls = GustLimitState(load_model(load_catalogue(default_vehicle_directory(),
+                                                  ["car_trailer"])["car_trailer"]),
+                        50.0, 80 / 3.6, np.pi / 2, FRICTION["dry"])
+
+    def estimate():
+        rng = np.random.default_rng(dynamic.point_seed(20150101, "car_trailer", (4, 12, 0)))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)     # the stagnation, on purpose
+            return dynamic.estimate_point(ls, rng, dynamic.Settings())
+
+    with monkeypatch.context() as m:
+        m.setattr(dynamic, "G_CONSTANT_RTOL", 0.0)             # exact equality, as before
+        exact = estimate()
+    assert exact["method"] == "subset_simulation" and exact["upper"] > 1e-2
+    rec = estimate()
+    assert rec["pf"] == 0.0 and rec["upper"] == 0.0
+    assert rec["method"] == "subset_simulation (g constant)"
+
+
 class _NeverFails:
     """g = 10 + 0.01 u1: varies, never fails within 1000 standard deviations."""
 

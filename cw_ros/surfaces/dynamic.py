@@ -133,6 +133,11 @@ MODEL_VERSIONS = {"road": "0.3", "rail": "0.2"}
 HANDOVER_FRACTION = 0.3   # lines with several crossings above which subset simulation takes over
 SKIP_BELOW = 1e-10        # P_G below which smaller u0 are bounded by monotonicity (module notes)
 PROBABILITY_FLOOR = 1e-12
+#: relative spread of g over a subset level's samples within which g counts as one value (the
+#: wind along the road: the kernels' arithmetic leaves the same margin 1 ulp apart, 0.2 and
+#: 0.19999999999999998, found on the staged car with trailer; exact equality took those
+#: points for a stagnated subset simulation with the zero-failure bound 3 / N = 1.5e-2)
+G_CONSTANT_RTOL = 1e-9
 SATURATED = "monotone bound (P_G = 1 below)"   # a point between two screened at P_G = 1
 # |dg/dc| assumed for a warm start on the neighbour's roots: it only places the secant's second
 # point (g / slope beyond the first); an estimate, about the combined g's fall per unit of c
@@ -541,9 +546,10 @@ def _subset_estimate(ls, rng, settings):
     Without a failing sample the estimate is 0 and its cov undefined; the bound is then that
     of zero failures among the last level's ``N`` samples, ``-ln(1 - confidence) / N`` (3 / N
     at 95 %), times the probability of the levels reached -- unless ``g`` took one value on
-    every sample of that level: the limit state does not depend on its inputs there (the
-    wind along the road, ``alpha_w = +-90 deg``, has no cross component, so no side force,
-    rolling or yawing moment: ``g`` is the same 0.2 for every input), and P_G = 0 exactly.
+    every sample of that level (to ``G_CONSTANT_RTOL``, the kernels' rounding): the limit
+    state does not depend on its inputs there (the wind along the road, ``alpha_w = +-90
+    deg``, has no cross component, so no side force, rolling or yawing moment: ``g`` is the
+    same 0.2 for every input), and P_G = 0 exactly.
     """
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RuntimeWarning)
@@ -556,7 +562,7 @@ def _subset_estimate(ls, rng, settings):
     pf, cov = float(s.pf), float(s.cov)
     if pf > 0.0:
         upper = None
-    elif np.ptp(s.g_values) == 0.0 and s.g_values[0] > 0.0:
+    elif np.ptp(s.g_values) <= G_CONSTANT_RTOL * abs(s.g_values[0]) and s.g_values[0] > 0.0:
         return 0.0, float("inf"), "subset_simulation (g constant)", 0.0
     else:
         reached = float(np.prod(s.details["level_probabilities"]))
