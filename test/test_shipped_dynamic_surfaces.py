@@ -22,7 +22,7 @@ from cw_ros.wind.profile import convert_height
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "config" / "surfaces"
 STAGED = SHIPPED / "dynamic"
-STAGED_CLASSES = ("bus", "car", "truck", "van")   # the road classes built so far
+STAGED_CLASSES = ("bus", "car", "car_trailer", "truck", "van")   # the road classes built so far
 
 pytestmark = pytest.mark.slow
 
@@ -74,10 +74,11 @@ def test_a_column_of_the_shipped_train_surface_rebuilds_to_the_same_values(index
 # the new code of road model 0.3: the truck standing (v0 = 0, alpha_w 0, dry) and at 20 km/h
 # (alpha_w 30 deg, wet; 2 ms for the truck from 10 km/h), the van and the car standing
 # (alpha_w 0, dry; the car's build was resumed with two workers after 49 of its 208 columns),
-# the bus standing (built in three runs over two sessions: 75, 48 and 85 columns)
+# the bus standing (built in three runs over two sessions: 75, 48 and 85 columns), the car
+# with a trailer moving (80 km/h, alpha_w 0, wet: the hand-eliminated hitch system)
 @pytest.mark.parametrize("name, index", [("truck", (0, 6, 0)), ("truck", (1, 8, 1)),
                                          ("van", (0, 6, 0)), ("car", (0, 6, 0)),
-                                         ("bus", (0, 6, 0))])
+                                         ("bus", (0, 6, 0)), ("car_trailer", (4, 6, 1))])
 def test_a_column_of_each_staged_road_surface_rebuilds_to_the_same_values(name, index,
                                                                            tmp_path):
     shipped, expected = _rebuilt_column(STAGED / f"{name}.npz", name, index, tmp_path)
@@ -130,4 +131,15 @@ def test_the_staged_road_surfaces_order_as_the_text_states():
     the level (README, engineer.md), inside the estimates' spread."""
     assert _critical_at_10m("van", "dry", 60, 0) < _critical_at_10m("bus", "dry", 60, 0)
     assert _critical_at_10m("truck", "dry", 60, 30) < _critical_at_10m("car", "dry", 60, 0)
+
+
+def test_the_staged_car_with_a_trailer_orders_as_the_text_states():
+    """Section 7.3 on the car with a (large) trailer, 60 km/h, alpha_w 0, P_G = 1e-2 at a 10-m
+    anemometer: dry, the van is more sensitive than it (figure 7.9, line 2656); wet, it is
+    more sensitive than the bus (figure 7.12, line 2682: it slides on the lower adhesion).
+    The text has it wet above the truck too; the staged surfaces put the two within 0.1 m/s
+    (car with trailer 23.3, truck 23.4), inside the estimates' spread, so that one is not
+    asserted either way (README, engineer.md)."""
+    assert _critical_at_10m("van", "dry", 60, 0) < _critical_at_10m("car_trailer", "dry", 60, 0)
+    assert _critical_at_10m("car_trailer", "wet", 60, 0) < _critical_at_10m("bus", "wet", 60, 0)
 
