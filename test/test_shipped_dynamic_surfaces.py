@@ -86,6 +86,34 @@ def test_a_column_of_each_staged_road_surface_rebuilds_to_the_same_values(name, 
     assert any(1e-3 < p < 3e-2 for p in expected)
 
 
+def test_no_staged_point_is_bounded_far_above_its_estimate_by_a_constant_margin():
+    """The wind along the road (alpha_w +-90 deg) is safe: its columns' bounds are the floor.
+
+    Before ``dynamic.G_CONSTANT_RTOL`` a margin constant but for its rounding was stored as
+    a stagnated subset simulation's zero-failure bound, 1.5e-2 over whole columns (30 of them
+    in four staged files); ``scripts/rebuild_surface_columns.py`` rebuilt them, recorded
+    under ``patched`` in the metadata."""
+    for name in STAGED_CLASSES:
+        s = load_surface(STAGED / f"{name}.npz")
+        bad = (s.probability_upper_table > 1e-3) & (s.probability_table < 1e-6)
+        assert not bad.any(), (name, np.argwhere(bad)[:5].tolist())
+        for entry in s.metadata.get("patched", []):
+            assert entry["columns"] and entry["code_version"] and entry["reason"]
+            assert entry["command"].startswith("python scripts/rebuild_surface_columns.py")
+
+
+def test_a_patched_column_rebuilds_to_the_same_estimate_and_bound(tmp_path):
+    """The car with a trailer at 80 km/h, wind from ahead (alpha_w +90 deg), dry: one of the
+    rebuilt columns, estimate and bound as the file has them."""
+    s = load_surface(STAGED / "car_trailer.npz")
+    assert [4, 12, 0] in s.metadata["patched"][0]["columns"]
+    shipped, expected = _rebuilt_column(STAGED / "car_trailer.npz", "car_trailer", (4, 12, 0),
+                                        tmp_path)
+    np.testing.assert_allclose(shipped, expected, rtol=1e-6)
+    np.testing.assert_allclose(s.probability_upper_table[:, 4, 12, 0],
+                               dynamic.PROBABILITY_FLOOR, rtol=1e-6)     # P_G = 0, bound 0
+
+
 def test_the_staged_road_surfaces_are_dynamic_on_the_default_grid_beside_quasi_static_ones():
     assert sorted(p.stem for p in STAGED.glob("*.npz")) == sorted(STAGED_CLASSES)
     for name in STAGED_CLASSES:
