@@ -90,11 +90,12 @@ def test_no_staged_point_is_bounded_far_above_its_estimate_by_a_constant_margin(
     """The wind along the road (alpha_w +-90 deg) is safe: its columns' bounds are the floor.
 
     Before ``dynamic.G_CONSTANT_RTOL`` a margin constant but for its rounding was stored as
-    a stagnated subset simulation's zero-failure bound, 1.5e-2 over whole columns (30 of them
-    in four staged files); ``scripts/rebuild_surface_columns.py`` rebuilt them, recorded
-    under ``patched`` in the metadata."""
-    for name in STAGED_CLASSES:
-        s = load_surface(STAGED / f"{name}.npz")
+    a stagnated subset simulation's zero-failure bound, up to 1.5e-2 over whole columns (30
+    in four staged files, 20 in the shipped train's); ``scripts/rebuild_surface_columns.py``
+    rebuilt them, recorded under ``patched`` in the metadata."""
+    for path in _dynamic_files():
+        s = load_surface(path)
+        name = path.stem
         bad = (s.probability_upper_table > 1e-3) & (s.probability_table < 1e-6)
         assert not bad.any(), (name, np.argwhere(bad)[:5].tolist())
         for entry in s.metadata.get("patched", []):
