@@ -1,4 +1,4 @@
-"""Rebuild chosen columns of a shipped dynamic road surface with the code as it is now.
+"""Rebuild chosen columns of a shipped dynamic surface with the code as it is now.
 
 ``python scripts/rebuild_surface_columns.py FILE [--columns IV,IA,IC ...]
 [--bound-without-estimate] [--reason TEXT]``
@@ -40,6 +40,7 @@ def bound_without_estimate(surface):
 def rebuild_column(surface, index, work):
     """``(estimate, bound, calls, methods)`` of one column, as the builder stores them."""
     from cw_ros.surfaces import dynamic
+    from cw_ros.surfaces.surface import enforce_monotone
     from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
     meta = surface.metadata
     name = surface.vehicle_class
@@ -55,8 +56,7 @@ def rebuild_column(surface, index, work):
     recs = [points[str(iu)] for iu in range(surface.mean_speed.size)]
     p = np.array([min(max(r["pf"], dynamic.PROBABILITY_FLOOR), 1.0) for r in recs])
     up = np.array([min(max(r["upper"], q), 1.0) for r, q in zip(recs, p)])
-    p = np.maximum.accumulate(p)                                # enforce_monotone, along u0
-    up = np.maximum.accumulate(np.maximum(up, p))
+    p, up, _ = enforce_monotone(p, up)                          # along u0, as the builder
     methods = {}
     for r in recs:
         methods[r["method"]] = methods.get(r["method"], 0) + 1
