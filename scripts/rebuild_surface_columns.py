@@ -5,10 +5,10 @@
 
 For a fix that changes a few columns of a surface whose full build takes hours: each column
 (all u0 at one v0, alpha_w, condition) is rebuilt through the build's own column code
-(``cw_ros.surfaces.dynamic._column``, the file's recorded settings, seed and roughness: what a
-full build would give there), its estimate and bound stored as the builder stores them
-(floor, bound >= estimate, cumulative maximum along u0), and the file is written atomically
-(float32, as shipped). The metadata keep the original build's record and gain a
+(``cw_ros.surfaces.dynamic.rebuild_column``: the file's recorded settings, seed and
+roughness, what a full build would give there), its estimate and bound stored as the
+builder stores them (floor, bound >= estimate, cumulative maximum along u0), and the file is
+written atomically (float32, as shipped). The metadata keep the original build's record and gain a
 ``patched`` list entry: the columns, the reason, the limit-state calls, the methods, the code
 version and this command. ``test/test_shipped_dynamic_surfaces.py`` rebuilds patched
 columns like any other.
@@ -19,7 +19,6 @@ simulation where g was constant but for its rounding, ``dynamic.G_CONSTANT_RTOL`
 """
 
 import argparse
-import json
 import pathlib
 import shlex
 import sys
@@ -40,27 +39,11 @@ def bound_without_estimate(surface):
 def rebuild_column(surface, index, work):
     """``(estimate, bound, calls, methods)`` of one column, as the builder stores them."""
     from cw_ros.surfaces import dynamic
-    from cw_ros.surfaces.surface import enforce_monotone
-    from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
-    meta = surface.metadata
-    name = surface.vehicle_class
-    vehicle = load_catalogue(default_vehicle_directory(), [name])[name]
-    iv, ia, ic = index
-    progress = pathlib.Path(work) / f"v{iv}_a{ia}_c{ic}.json"
-    job = (str(vehicle.path), name, list(map(float, surface.mean_speed)),
-           float(surface.vehicle_speed[iv]), float(surface.wind_angle[ia]),
-           surface.conditions[ic], index, int(meta["seed"]), meta["samples"]["settings"],
-           float(meta["roughness_length"]), str(progress), None, 0)
-    dynamic._column(job)
-    points = json.loads(progress.read_text())["points"]
-    recs = [points[str(iu)] for iu in range(surface.mean_speed.size)]
-    p = np.array([min(max(r["pf"], dynamic.PROBABILITY_FLOOR), 1.0) for r in recs])
-    up = np.array([min(max(r["upper"], q), 1.0) for r, q in zip(recs, p)])
-    p, up, _ = enforce_monotone(p, up)                          # along u0, as the builder
+    p, up, records = dynamic.rebuild_column(surface, index, work)
     methods = {}
-    for r in recs:
+    for r in records:
         methods[r["method"]] = methods.get(r["method"], 0) + 1
-    return p, up, sum(r["n_calls"] for r in recs), methods
+    return p, up, sum(r["n_calls"] for r in records), methods
 
 
 def main(argv=None):

@@ -9,7 +9,6 @@ when all come from the same model.
 """
 
 import dataclasses
-import json
 from pathlib import Path
 
 import numpy as np
@@ -47,26 +46,17 @@ def test_the_shipped_train_surface_is_dynamic_with_its_quasi_static_one_beside_i
         "quasi-static"
 
 
-def _rebuilt_column(path, vehicle_class, index, tmp_path):
+def _rebuilt_column(path, index, tmp_path):
+    """The file's column ``index`` and the same column rebuilt (``dynamic.rebuild_column``)."""
     s = load_surface(path)
-    meta = s.metadata
-    vehicle = load_catalogue(default_vehicle_directory(), [vehicle_class])[vehicle_class]
+    expected, _, _ = dynamic.rebuild_column(s, index, tmp_path)
     iv, ia, ic = index
-    progress = tmp_path / "column.json"
-    job = (str(vehicle.path), vehicle_class, list(map(float, s.mean_speed)),
-           float(s.vehicle_speed[iv]), float(s.wind_angle[ia]), s.conditions[ic], index,
-           int(meta["seed"]), meta["samples"]["settings"], float(meta["roughness_length"]),
-           str(progress), None, 0)
-    dynamic._column(job)
-    points = {int(k): v for k, v in json.loads(progress.read_text())["points"].items()}
-    pf = np.array([min(max(points[i]["pf"], dynamic.PROBABILITY_FLOOR), 1.0)
-                   for i in range(s.mean_speed.size)])
-    return s.probability_table[:, iv, ia, ic], np.maximum.accumulate(pf)   # enforce_monotone
+    return s.probability_table[:, iv, ia, ic], expected
 
 
 @pytest.mark.parametrize("index", [(8, 6, 1), (4, 7, 2)])   # 160 km/h 0 deg inner, 80 15 outer
 def test_a_column_of_the_shipped_train_surface_rebuilds_to_the_same_values(index, tmp_path):
-    shipped, expected = _rebuilt_column(SHIPPED / "train.npz", "train", index, tmp_path)
+    shipped, expected = _rebuilt_column(SHIPPED / "train.npz", index, tmp_path)
     np.testing.assert_allclose(shipped, expected, rtol=1e-6)
     assert any(1e-3 < p < 3e-2 for p in expected)              # the column crosses the band
 
@@ -81,7 +71,7 @@ def test_a_column_of_the_shipped_train_surface_rebuilds_to_the_same_values(index
                                          ("bus", (0, 6, 0)), ("car_trailer", (4, 6, 1))])
 def test_a_column_of_each_staged_road_surface_rebuilds_to_the_same_values(name, index,
                                                                            tmp_path):
-    shipped, expected = _rebuilt_column(STAGED / f"{name}.npz", name, index, tmp_path)
+    shipped, expected = _rebuilt_column(STAGED / f"{name}.npz", index, tmp_path)
     np.testing.assert_allclose(shipped, expected, rtol=1e-6)
     assert any(1e-3 < p < 3e-2 for p in expected)
 
@@ -108,8 +98,7 @@ def test_a_patched_column_rebuilds_to_the_same_estimate_and_bound(tmp_path):
     rebuilt columns, estimate and bound as the file has them."""
     s = load_surface(STAGED / "car_trailer.npz")
     assert [4, 12, 0] in s.metadata["patched"][0]["columns"]
-    shipped, expected = _rebuilt_column(STAGED / "car_trailer.npz", "car_trailer", (4, 12, 0),
-                                        tmp_path)
+    shipped, expected = _rebuilt_column(STAGED / "car_trailer.npz", (4, 12, 0), tmp_path)
     np.testing.assert_allclose(shipped, expected, rtol=1e-6)
     np.testing.assert_allclose(s.probability_upper_table[:, 4, 12, 0],
                                dynamic.PROBABILITY_FLOOR, rtol=1e-6)     # P_G = 0, bound 0

@@ -697,6 +697,59 @@ def _saturated_bisection(top, neighbour, point, settings):
     return hi, probes
 
 
+def column_job(vehicle, mean_speed, v0, alpha, condition, index, seed, settings,
+               roughness_length, progress_path, max_points=None, threads=0):
+    """The job tuple of one column for ``_column``.
+
+    Picklable: the workers re-read the vehicle from ``vehicle.path``; ``settings`` as
+    ``dataclasses.asdict(Settings)``.
+    """
+    return (str(vehicle.path), vehicle.vehicle_class, [float(u) for u in mean_speed],
+            float(v0), float(alpha), condition, tuple(int(i) for i in index), int(seed),
+            settings, float(roughness_length), str(progress_path), max_points, threads)
+
+
+def column_records(progress_path, n):
+    """The ``n`` point records of a finished column's progress file, in u0 order."""
+    points = json.loads(Path(progress_path).read_text())["points"]
+    return [points[str(iu)] for iu in range(n)]
+
+
+def column_values(records):
+    """``(estimate, bound)`` of a column's points as a surface stores them.
+
+    The estimate floored at ``PROBABILITY_FLOOR``, the bound at least the estimate, both at
+    most 1; the monotone enforcement along u0 comes after (``surface.enforce_monotone``).
+    """
+    p = np.array([min(max(r["pf"], PROBABILITY_FLOOR), 1.0) for r in records])
+    up = np.array([min(max(r["upper"], q), 1.0) for r, q in zip(records, p)])
+    return p, up
+
+
+def rebuild_column(surface, index, work_dir):
+    """Rebuild one column ``(i_v, i_a, i_c)`` of a dynamic surface as its build made it.
+
+    With the settings, seed and roughness its metadata record, through ``_column``: what a
+    full build gives there.
+
+    Returns ``(estimate, bound, records)``: the values as the builder stores them, monotone
+    along u0 (``surface.enforce_monotone``), and the column's point records.
+    """
+    from cw_ros.surfaces.surface import enforce_monotone
+    from cw_ros.vehicles.catalogue import default_vehicle_directory, load_catalogue
+    meta = surface.metadata
+    name = surface.vehicle_class
+    vehicle = load_catalogue(default_vehicle_directory(), [name])[name]
+    iv, ia, ic = index
+    progress = Path(work_dir) / f"v{iv}_a{ia}_c{ic}.json"
+    _column(column_job(vehicle, surface.mean_speed, surface.vehicle_speed[iv],
+                       surface.wind_angle[ia], surface.conditions[ic], index, meta["seed"],
+                       meta["samples"]["settings"], meta["roughness_length"], progress))
+    records = column_records(progress, surface.mean_speed.size)
+    p, up, _ = enforce_monotone(*column_values(records))
+    return p, up, records
+
+
 def job_key(job):
     """What a column's result depends on (checked when resuming)."""
     (vehicle_path, vehicle_class, mean_speed, v0, alpha, condition, index, seed, settings,
@@ -766,15 +819,11 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
     progress.mkdir(parents=True, exist_ok=True)
     conditions = tuple(conditions)
     sdict = dataclasses.asdict(settings)
-    jobs = []
-    for iv, v in enumerate(v0):
-        for ia, a in enumerate(alpha):
-            for ic, c in enumerate(conditions):
-                jobs.append((str(vehicle.path), vehicle.vehicle_class, u0.tolist(), float(v),
-                             float(a), c, (iv, ia, ic), int(seed), sdict,
-                             float(roughness_length),
-                             str(progress / f"v{iv}_a{ia}_c{ic}.json"), max_points,
-                             1 if workers > 1 or scheduler is not None else 0))
+    threads = 1 if workers > 1 or scheduler is not None else 0
+    jobs = [column_job(vehicle, u0, v, a, c, (iv, ia, ic), seed, sdict, roughness_length,
+                       progress / f"v{iv}_a{ia}_c{ic}.json", max_points, threads)
+            for iv, v in enumerate(v0) for ia, a in enumerate(alpha)
+            for ic, c in enumerate(conditions)]
     finished = run_columns(jobs, _column, workers, scheduler, on_progress)
     if not all(finished):
         return None
@@ -784,11 +833,9 @@ def build_dynamic_surface(vehicle, out_path, mean_speed, vehicle_speed, wind_ang
     methods, calls, multi, worst_cov = {}, 0, 0, 0.0
     for j in jobs:
         iv, ia, ic = j[6]
-        points = json.loads(Path(j[10]).read_text())["points"]
-        for iu in range(u0.size):
-            rec = points[str(iu)]
-            p[iu, iv, ia, ic] = min(max(rec["pf"], PROBABILITY_FLOOR), 1.0)
-            up[iu, iv, ia, ic] = min(max(rec["upper"], p[iu, iv, ia, ic]), 1.0)
+        records = column_records(j[10], u0.size)
+        p[:, iv, ia, ic], up[:, iv, ia, ic] = column_values(records)
+        for rec in records:
             methods[rec["method"]] = methods.get(rec["method"], 0) + 1
             calls += rec["n_calls"]
             multi += rec["multiple_crossings"]
