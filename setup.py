@@ -32,6 +32,8 @@ setup(
         ("share/" + package_name + "/config/sites", glob("config/sites/*.yaml")),
         ("share/" + package_name + "/config/vehicles", glob("config/vehicles/*.yaml")),
         ("share/" + package_name + "/config/surfaces", glob("config/surfaces/*.npz")),
+        ("share/" + package_name + "/config/surfaces/quasi_static",
+         glob("config/surfaces/quasi_static/*.npz")),
         ("share/" + package_name + "/msg_defs/cw_msgs/msg", glob("msg_defs/cw_msgs/msg/*.msg")),
     ],
     install_requires=["setuptools"],

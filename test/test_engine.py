@@ -432,7 +432,7 @@ def test_snapshot_fields_beyond_the_contract_are_not_needed():
 SITE = pathlib.Path(__file__).resolve().parents[1] / "config" / "sites" / "demo_viaduct.yaml"
 
 
-def test_demo_viaduct_with_the_shipped_surfaces_warns_light_high_sided_classes_first():
+def test_demo_viaduct_with_the_shipped_surfaces_warns_the_sensitive_classes_first():
     site = load_site(SITE)
     missing = [c.surface for c in site.classes if not c.surface.exists()]
     if missing:
@@ -451,11 +451,17 @@ def test_demo_viaduct_with_the_shipped_surfaces_warns_light_high_sided_classes_f
                 first.setdefault(v.vehicle_class, u)
         t += 1.0
     assert set(first) == set(site.class_names)
-    # the light, high-sided classes are warned before the heavy ones and the passenger car
-    # (section 7.4.2: trucks, vans, buses and cars with trailers form the sensitive group)
-    for light in ("van", "car_light_trailer"):
-        for other in ("truck", "bus", "car"):
-            assert first[light] < first[other], (light, other, first)
+    # section 7.3 (line 2656, dry): the truck and the car with a light trailer are the most
+    # easily influenced, the van more than the bus and the car with a large trailer.  On the
+    # shipped surfaces (built by simulation) the demo site warns van 12.0, truck 21.5, light
+    # trailer 23.5, car with trailer 25.5, car 28.0, bus 30.0 m/s: the van first, against the
+    # text (docs/fidelity.md), and the bus after the car, against line 2773 (the strict xfail
+    # of test_surface_build.py); those two are not asserted here
+    order = sorted(first.items(), key=lambda kv: kv[1])
+    for sensitive in ("truck", "car_light_trailer", "van"):
+        for other in ("bus", "car"):
+            assert first[sensitive] < first[other], (sensitive, other, order)
+    assert first["van"] < first["car_trailer"], order
 
 
 def test_demo_rail_site_restricts_then_suspends_with_the_shipped_train_surface():

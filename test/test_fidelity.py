@@ -72,7 +72,7 @@ def test_every_recorded_number_is_printed(report):
 
 def test_car_critical_wind_is_recomputed_from_the_shipped_surface(report):
     rep, out = report
-    car = load_surface(ROOT / "config" / "surfaces" / "car.npz")
+    car = load_surface(ROOT / "config" / "surfaces" / "quasi_static" / "car.npz")
     item = rep.items[0]
     for cond in ("dry", "wet"):
         expected = _numpy_critical(car, 1e-2, 60.0, cond)
@@ -84,6 +84,24 @@ def test_car_critical_wind_is_recomputed_from_the_shipped_surface(report):
     dry = item.numbers["qs dry 0.01"]
     assert item.numbers["qs dry 0.01 at 10 m"] == pytest.approx(
         dry * math.log(10 / 0.05) / math.log(z / 0.05), rel=1e-9)
+
+
+def test_the_shipped_surfaces_built_by_simulation_are_read_beside(report):
+    """The default files (built by simulation): the car's and the light trailer's critical
+    u0 recomputed in numpy, and the class order's statements checked on them too."""
+    rep, out = report
+    md = out.read_text()
+    car = load_surface(ROOT / "config" / "surfaces" / "car.npz")
+    clt = load_surface(ROOT / "config" / "surfaces" / "car_light_trailer.npz")
+    assert car.metadata["model"] == clt.metadata["model"] == "dynamic"
+    for cond in ("dry", "wet"):
+        assert rep.items[0].numbers[f"surface {cond} 0.01"] == pytest.approx(
+            _numpy_critical(car, 1e-2, 60.0, cond), abs=1e-6)
+    for level in (2e-2, 5e-3):
+        assert rep.items[1].numbers[f"surface {level:g}"] == pytest.approx(
+            _numpy_critical(clt, level, 60.0, "wet"), abs=1e-6)
+    assert "The same statements on the shipped surfaces' order, at the reference heights" in md
+    assert "shipped surface worst at" in md
 
 
 def test_dynamic_points_carry_intervals_that_contain_the_estimate(report):

@@ -9,6 +9,7 @@ failure rate over the position by scipy's quad (eq. 5.20 as 1 - exp(-int lambda(
 import math
 import pathlib
 
+import numpy as np
 import pytest
 from scipy.integrate import quad
 
@@ -142,7 +143,7 @@ def test_journey_decision_maps_the_journey_onto_the_thresholds_with_a_speed_limi
     site = site_from_dict(site_dict(section_decision="journey"), ROOT / "x.yaml")
     th = site.thresholds
     seen = set()
-    for u in (10.0, 13.0, 14.0, 15.0, 16.0, 17.0, 18.0, 22.0):
+    for u in np.arange(4.0, 24.0, 0.5):       # through every level of the shipped van
         valid = {"a": snapshot(u, 0.0), "b": snapshot(u, 0.0)}
         r = SectionModel(site, make_policy("risk", site)).evaluate(site.classes[0], van,
                                                                    "dry", valid)

@@ -91,15 +91,17 @@ def test_unknown_model_names_the_known_ones(catalogue):
 
 
 @pytest.mark.parametrize("name", ["car", "truck", "car_light_trailer"])
-def test_shipped_surfaces_are_what_the_code_builds(catalogue, name):
+def test_shipped_quasi_static_surfaces_are_what_the_code_builds(catalogue, name):
     # Rebuild a few nodes with the shipped seed and sample count: the samples do not depend on
-    # the grid, so the values must match the shipped file (stored as float32).
+    # the grid, so the values must match the shipped file (stored as float32).  The quasi-
+    # static surfaces are in config/surfaces/quasi_static/ since the default road files are
+    # built by simulation (those are rebuilt in test_shipped_dynamic_surfaces.py).
     from pathlib import Path
 
     from cw_ros.surfaces import load_surface
 
     shipped = load_surface(Path(__file__).resolve().parents[1] / "config" / "surfaces"
-                           / f"{name}.npz")
+                           / "quasi_static" / f"{name}.npz")
     meta = shipped.metadata
     iu, iv, ia = [5, 11, 14], [0, 6], [4, 6, 9]
     s = build_quasi_static_surface(catalogue[name], shipped.mean_speed[iu],
@@ -110,9 +112,11 @@ def test_shipped_surfaces_are_what_the_code_builds(catalogue, name):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known model gap: the quasi-static bus (no driver, no suspension roll) is less sensitive "
-    "than the car, whereas the dissertation (section 7.4.2, figs. 7.8-7.9) finds the car far "
-    "less sensitive than every other road class; fix the bus model, then drop this xfail"))
+    "known gap: on the shipped surfaces (built by simulation) the bus comes out less "
+    "sensitive than the car at 80 km/h (5e-3 on the bound, at 10 m: bus 31.8, car 30.9 m/s), "
+    "whereas the dissertation (section 7.4.2, figs. 7.8-7.9) finds the car far less sensitive "
+    "than every other road class; the bus's coefficients are estimates (docs/engineer.md); "
+    "the quasi-static set put the bus 3.3 m/s above the car"))
 def test_shipped_surfaces_rank_the_passenger_car_least_sensitive():
     import math
     from pathlib import Path

@@ -156,9 +156,10 @@ def test_format_keys_are_the_documented_ones():
     assert set(KEYS) == set(_arrays(_surface()))
 
 
+@pytest.mark.parametrize("folder, model", [("", "dynamic"), ("quasi_static", "quasi-static")])
 @pytest.mark.parametrize("name", ROAD)
-def test_shipped_road_surfaces_load_and_describe_themselves(name):
-    path = SHIPPED / f"{name}.npz"
+def test_shipped_road_surfaces_load_and_describe_themselves(name, folder, model):
+    path = SHIPPED / folder / f"{name}.npz"
     s = load_surface(path)
     assert s.vehicle_class == name and s.conditions == ("dry", "wet")
     assert s.wind_angle[0] == pytest.approx(-np.pi / 2) and s.wind_angle[-1] == pytest.approx(
@@ -168,10 +169,15 @@ def test_shipped_road_surfaces_load_and_describe_themselves(name):
                 "confidence_level", "reference_height", "roughness_length",
                 "monotone_enforced", "above_range_probability", "parameters"):
         assert key in meta, key
-    assert meta["model"] == "quasi-static" and meta["above_range_probability"] == 1.0
+    assert meta["model"] == model and meta["above_range_probability"] == 1.0
     assert np.all(np.diff(s.probability_table, axis=0) >= 0.0)
-    # a wet road is never safer than a dry one (section 7.3); float32 storage: tiny tolerance
-    assert np.all(s.probability_table[..., 1] >= s.probability_table[..., 0] * (1 - 1e-6))
+    if model == "quasi-static":
+        # a wet road is never safer than a dry one in the quasi-static balance (the friction
+        # limit only adds a mode); float32 storage: tiny tolerance.  Not asserted of the
+        # dynamic files: their dry and wet columns are separate estimates (wet below dry by
+        # noise at small P_G), and one column of the van is dry above wet throughout (80
+        # km/h, 45 deg: P_G 0.18 dry, 0.09 wet at 14 m/s; docs/engineer.md)
+        assert np.all(s.probability_table[..., 1] >= s.probability_table[..., 0] * (1 - 1e-6))
 
 
 def test_shipped_surfaces_are_small():

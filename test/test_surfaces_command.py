@@ -25,6 +25,18 @@ def test_build_writes_a_loadable_surface_per_class(tmp_path, capsys):
     assert s.metadata["model"] == "quasi-static"
 
 
+def test_a_quasi_static_build_never_overwrites_the_shipped_defaults(tmp_path, monkeypatch):
+    # the defaults in config/surfaces are built by simulation (hours of CPU); without --out a
+    # quasi-static build goes to config/surfaces/quasi_static beside them
+    monkeypatch.chdir(tmp_path)
+    default = tmp_path / "config" / "surfaces"
+    default.mkdir(parents=True)
+    (default / "van.npz").write_bytes(b"the shipped default")
+    assert main(["surfaces", "build", "--classes", "van"] + TINY) == 0
+    assert (default / "van.npz").read_bytes() == b"the shipped default"
+    assert load_surface(default / "quasi_static" / "van.npz").metadata["model"] == "quasi-static"
+
+
 def test_build_is_reproducible_from_its_seed(tmp_path):
     for sub in ("a", "b"):
         assert main(["surfaces", "build", "--classes", "van", "--out", str(tmp_path / sub),

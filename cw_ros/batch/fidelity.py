@@ -306,8 +306,11 @@ def _crit(surface, level, v0, condition, alpha=0.0):
     return c.value
 
 
-def item_car(surfaces, catalogue, cfg, progress):
-    """Passenger car at 60 km/h, dry and wet (figures 7.8, 7.11)."""
+def item_car(surfaces, catalogue, cfg, progress, built=None):
+    """Passenger car at 60 km/h, dry and wet (figures 7.8, 7.11).
+
+    ``built``: the shipped surfaces built by simulation (``_built_surfaces``), read beside.
+    """
     it = Item("car_60", "Passenger car at 60 km/h: critical mean wind, dry and wet",
               "figures 7.8 and 7.11; text lines 2658 (1e-2) and 2791 (5e-3)",
               "P_G = 1e-2 at v0 = 60 km/h near **28 m/s dry** and **21 m/s wet** (line 2658); "
@@ -319,6 +322,7 @@ def item_car(surfaces, catalogue, cfg, progress):
     dyn = _dynamic_for(it, "car", catalogue, cfg, progress,
                        {"dry": [1e-2], "wet": [5e-3, 1e-2]},
                        {c: _crit(s, 1e-2, V60, c) for c in ("dry", "wet")})
+    car = (built or {}).get("car")
     for cond, level, published in cases:
         qs = _crit(s, level, V60, cond)
         d = dyn.get((cond, level))
@@ -327,15 +331,18 @@ def item_car(surfaces, catalogue, cfg, progress):
                      it.num(f"qs {cond} {level:g} at 10 m", _u10(qs, z)),
                      _dyn_text(it, f"dyn {cond} {level:g}", d),
                      _dyn_text(it, f"dyn {cond} {level:g} at 10 m",
-                               None if d is None else tuple(_u10(x, z) for x in d))])
+                               None if d is None else tuple(_u10(x, z) for x in d))]
+                    + (_built_cells(it, car, f"surface {cond} {level:g}", level, V60, cond)
+                       if car is not None else []))
     it.lines += _md_table(["road", "P_G", "dissertation u0 (m/s)",
                            f"quasi-static u0 (m/s, at {z:g} m)", "quasi-static at 10 m",
-                           f"dynamic u0 (m/s, at {z:g} m) [95 % range]", "dynamic at 10 m"],
-                          rows)
+                           f"dynamic u0 (m/s, at {z:g} m) [95 % range]", "dynamic at 10 m"]
+                          + (_built_headers(car) if car is not None else []), rows)
     between = []
     for (cond, level, published), row in zip(cases, rows):
         for model, key in (("quasi-static", f"qs {cond} {level:g}"),
-                           ("dynamic", f"dyn {cond} {level:g}")):
+                           ("dynamic", f"dyn {cond} {level:g}"),
+                           ("shipped surface", f"surface {cond} {level:g}")):
             low, high = it.numbers.get(key, math.nan), it.numbers.get(key + " at 10 m", math.nan)
             if math.isfinite(low) and math.isfinite(high):
                 between.append((f"{model} {cond} {level:g}", low <= published <= high))
@@ -347,15 +354,38 @@ def item_car(surfaces, catalogue, cfg, progress):
     it.lines.append("")
     it.lines += _dyn_points_lines(it)
     it.summary = ("1e-2: 28 dry, 21 wet", f"{rows[0][3]} dry, {rows[1][3]} wet",
-                  f"{rows[0][5]} dry, {rows[1][5]} wet")
+                  f"{rows[0][5]} dry, {rows[1][5]} wet"
+                  + (f"; shipped surface {rows[0][7]} dry, {rows[1][7]} wet" if car is not None
+                     else ""))
     it.why = (f"The project's u0 is the mean at the car's reference height ({z:g} m); at 10 m "
               "the same wind reads higher (columns 'at 10 m'); the dissertation does not say "
               "at which height its u0 is.  The car's aerodynamic coefficients are estimates "
               "(cw_ros.aero.coefficients); its mass is table A.3's and the friction 0.9 / 0.5 of "
               "section 4.1; "
               "the quasi-static model has no driver and counts sideslip on the friction limit, "
-              "the dynamic one uses a deterministic 1-cos gust (no turbulence) and the driver.")
+              "the dynamic one uses a deterministic 1-cos gust (no turbulence) and the driver."
+              + (_BUILT_WHY if car is not None else ""))
     return it
+
+
+def _built_cells(it, surface, label, level, v0, condition):
+    """The critical u0 of a shipped surface built by simulation, at its height and at 10 m."""
+    u = _crit(surface, level, v0, condition)
+    return [it.num(label, u),
+            it.num(label + " at 10 m", _u10(u, surface.metadata["reference_height"]))]
+
+
+def _built_headers(surface):
+    z = surface.metadata["reference_height"]
+    return [f"shipped surface (m/s, at {z:g} m)", "shipped surface at 10 m"]
+
+
+_BUILT_WHY = ("  The shipped surface is the class's default file, built by simulation "
+              "(`crosswind surfaces build --model dynamic`: the 1-cos gust with sampled "
+              "amplitude and duration and the coefficients' scatter, section 5.3, line sampling "
+              "or subset simulation per grid point, cw_ros.surfaces.dynamic), read at alpha_w "
+              "= 0 on its estimate; the dynamic column beside it is this report's own few "
+              "points of the same limit state with fewer samples.")
 
 
 def _dyn_text(it, label, d):
@@ -408,7 +438,7 @@ def _dyn_points_lines(it):
                               "limit-state calls"], rows)
 
 
-def item_trailer(surfaces, catalogue, cfg, progress):
+def item_trailer(surfaces, catalogue, cfg, progress, built=None):
     """Car with light trailer on a wet road at 60 km/h (figure 7.19)."""
     it = Item("clt_wet_60", "Car with light trailer, wet road, 60 km/h: the warning levels",
               "figure 7.19; text lines 2781 and 2789",
@@ -419,29 +449,61 @@ def item_trailer(surfaces, catalogue, cfg, progress):
     dyn = _dynamic_for(it, "car_light_trailer", catalogue, cfg, progress,
                        {"wet": [5e-3, 2e-2]}, {"wet": _crit(s, 2e-2, V60, "wet")})
     rows = []
+    clt = (built or {}).get("car_light_trailer")
     for level, published in ((2e-2, 15.0), (5e-3, 13.5)):
         qs = _crit(s, level, V60, "wet")
         d = dyn.get(("wet", level))
         rows.append([f"{level:g}", fmt(published), it.num(f"qs {level:g}", qs),
                      it.num(f"qs {level:g} at 10 m", _u10(qs, z)),
-                     _dyn_text(it, f"dyn {level:g}", d)])
+                     _dyn_text(it, f"dyn {level:g}", d)]
+                    + (_built_cells(it, clt, f"surface {level:g}", level, V60, "wet")
+                       if clt is not None else []))
     it.lines += _md_table(["P_G", "dissertation u0 (m/s)", f"quasi-static (m/s, at {z:g} m)",
-                           "quasi-static at 10 m", "dynamic [95 % range]"], rows)
+                           "quasi-static at 10 m", "dynamic [95 % range]"]
+                          + (_built_headers(clt) if clt is not None else []), rows)
     it.lines.append("")
     it.lines += _dyn_points_lines(it)
     veh = catalogue["car_light_trailer"].parameters
     it.summary = ("2e-2: 15, 5e-3: 13.5", f"{rows[0][2]}, {rows[1][2]}",
-                  f"{rows[0][4]}, {rows[1][4]}")
+                  f"{rows[0][4]}, {rows[1][4]}"
+                  + (f"; shipped surface {rows[0][5]}, {rows[1][5]}" if clt is not None
+                     else ""))
     it.why = (f"The quasi-static model checks the trailer alone ({fmt(veh['trailer_mass'])} kg, "
               "table A.5) with the hitch's restraint neglected, which is conservative; the "
-              "trailer's coefficients are estimates.  Same u0 height caveat as the car.")
+              "trailer's coefficients are estimates.  Same u0 height caveat as the car."
+              + (_BUILT_WHY if clt is not None else ""))
     return it
 
 
 ORDER_CLASSES = ("car", "van", "bus", "truck", "car_trailer", "car_light_trailer")
 
 
-def item_ordering(surfaces, catalogue, cfg, figures, progress):
+def _orders(surfaces, it, prefix, at_10m=False):
+    """Per case the classes by critical u0 at P_G = 1e-2 (most sensitive first), table rows.
+
+    ``at_10m``: each u0 converted from its class's reference height to a 10-m anemometer
+    (one wind for all classes) instead of compared at the reference heights.
+    """
+    def crit_of(name, v, cond, alpha=0.0):
+        u = _crit(surfaces[name], 1e-2, v, cond, alpha)
+        return _u10(u, surfaces[name].metadata["reference_height"]) if at_10m else u
+
+    rows, orders = [], {}
+    for cond, v, tag in ORDER_CASES:
+        crit = {n: crit_of(n, v, cond) for n in ORDER_CLASSES}
+        crit["truck 30deg"] = crit_of("truck", v, cond, math.radians(30.0))
+        order = sorted(crit, key=lambda n: (crit[n] if math.isfinite(crit[n]) else 1e9))
+        orders[tag] = order
+        rows.append([f"{cond}, {v * 3.6:.0f} km/h",
+                     ", ".join(f"{n} {it.num(f'{prefix} {tag} {n}', crit[n])}"
+                               for n in order)])
+    return rows, orders
+
+
+ORDER_CASES = (("dry", V60, "dry60"), ("dry", V30, "dry30"), ("wet", V60, "wet60"))
+
+
+def item_ordering(surfaces, catalogue, cfg, figures, progress, built=None):
     """Class ordering dry 60, dry 30, wet 60 km/h (figures 7.9, 7.10, 7.12)."""
     from cw_ros.vehicles.ranking import critical_amplitude, load_model, single_gust_probability
     it = Item("ordering", "The order of the classes, dry and wet",
@@ -452,25 +514,27 @@ def item_ordering(surfaces, catalogue, cfg, figures, progress):
               "30 km/h: the light trailer is above the truck at 30 deg.  Wet, 60 km/h (line "
               "2682): the light trailer is the most sensitive; the large trailer is above the "
               "truck and the bus.")
-    rows, orders = [], {}
-    cases = (("dry", V60, "dry60"), ("dry", V30, "dry30"), ("wet", V60, "wet60"))
-    for cond, v, tag in cases:
-        crit = {}
-        for n in ORDER_CLASSES:
-            crit[n] = _crit(surfaces[n], 1e-2, v, cond)
-        crit["truck 30deg"] = _crit(surfaces["truck"], 1e-2, v, cond, math.radians(30.0))
-        order = sorted(crit, key=lambda n: (crit[n] if math.isfinite(crit[n]) else 1e9))
-        orders[tag] = order
-        rows.append([f"{cond}, {v * 3.6:.0f} km/h",
-                     ", ".join(f"{n} {it.num(f'qs {tag} {n}', crit[n])}" for n in order)])
-        fig = class_figure([surfaces[n] for n in ORDER_CLASSES], cond, v, 0.0, "risk")
-        path = Path(figures) / f"classes_{tag}.png"
-        save_figure(fig, path)
-        it.figures.append(path)
+    rows, orders = _orders(surfaces, it, "qs")
+    whole = built is not None and all(n in built for n in ORDER_CLASSES)
+    for sets, name in ((surfaces, "classes"),) + (((built, "classes_built"),) if whole else ()):
+        for cond, v, tag in ORDER_CASES:
+            fig = class_figure([sets[n] for n in ORDER_CLASSES], cond, v, 0.0, "risk")
+            path = Path(figures) / f"{name}_{tag}.png"
+            save_figure(fig, path)
+            it.figures.append(path)
     it.lines.append("Quasi-static surfaces: u0 (m/s, at each class's reference height) at which "
                     "P_G reaches 1e-2, alpha_w = 0 unless named, most sensitive first:")
     it.lines.append("")
     it.lines += _md_table(["case", "classes (critical u0 at P_G = 1e-2)"], rows)
+    if whole:
+        brows, borders = _orders(built, it, "surface")
+        it.lines += ["", "The shipped surfaces, built by simulation (`crosswind surfaces build "
+                     "--model dynamic`, the default files): the same, on their estimates:", ""]
+        it.lines += _md_table(["case", "classes (critical u0 at P_G = 1e-2)"], brows)
+        trows, torders = _orders(built, it, "surface at 10 m", at_10m=True)
+        it.lines += ["", "The same converted to one 10-m anemometer (log law over z0 = 0.05 m): "
+                     "one wind for every class, as a site's anemometer sees it:", ""]
+        it.lines += _md_table(["case", "classes (critical u0 at 10 m, P_G = 1e-2)"], trows)
     # dynamic, nominal coefficients: P_G of one gust at u0 = 20 m/s
     progress("  dynamic ranking (nominal coefficients)")
     drows = []
@@ -498,25 +562,49 @@ def item_ordering(surfaces, catalogue, cfg, figures, progress):
     it.lines += [f"- {text}: **{'yes' if ok else 'no'}**" for text, ok in checks]
     agree = int(sum(ok for _, ok in checks))
     top = drows[0][1].split(", ")[:2]
+    built_text = ""
+    if whole:
+        bchecks = _order_checks(borders)
+        tchecks = _order_checks(torders)
+        it.lines += ["", "The same statements on the shipped surfaces' order, at the reference "
+                     "heights / at 10 m:", ""]
+        it.lines += [f"- {text}: **{'yes' if ok else 'no'}** / **{'yes' if ok10 else 'no'}**"
+                     for (text, ok), (_, ok10) in zip(bchecks, tchecks)]
+        bagree = int(sum(ok for _, ok in bchecks))
+        built_text = (f"shipped surfaces: {it.num('surface statements agreeing', bagree)} of "
+                      f"{len(bchecks)} statements hold; ")
     it.summary = ("see statements", f"{it.num('statements agreeing', agree)} of {len(checks)} "
                   "statements hold",
-                  "dry, u0 = 20 m/s: " + ", ".join(t.rsplit(" ", 1)[0] for t in top)
-                  + " most sensitive")
+                  built_text + "dry, u0 = 20 m/s: "
+                  + ", ".join(t.rsplit(" ", 1)[0] for t in top) + " most sensitive")
     van = catalogue["van"].parameters
     d60 = orders["dry60"]
     why = []
-    if d60[0] == "van":
-        why.append("The van is the most sensitive class in the project, against the "
-                   "dissertation's truck and light trailer: table A.2 puts its centre of "
-                   f"gravity {fmt(van['cg_to_front_axle'])} m behind the front axle of a "
-                   f"{fmt(van['cg_to_front_axle'] + van['cg_to_rear_axle'])} m wheelbase, so "
-                   "the front axle's windward wheel carries little load, and the van is "
-                   "unladen; its coefficients are estimates.")
-    if d60[-1] == "bus":
+    firsts = [d60[0]] + ([borders["dry60"][0]] if whole else [])
+    lasts = [d60[-1]] + ([borders["dry60"][-1]] if whole else [])
+    wheelbase = van['cg_to_front_axle'] + van['cg_to_rear_axle']
+    if "van" in firsts:
+        why.append("The van is the most sensitive class in the project"
+                   + (" with both models" if firsts == ["van", "van"] else "")
+                   + ", against the dissertation's truck and light trailer: table A.2 puts "
+                   f"its centre of gravity {fmt(van['cg_to_front_axle'])} m behind the front "
+                   f"axle of a {fmt(wheelbase)} m wheelbase, so the rear axle carries "
+                   f"{fmt(van['cg_to_front_axle'] / wheelbase)} of its weight and its "
+                   "windward wheel unloads first, and the van is unladen; its coefficients "
+                   "are estimates.")
+    if "bus" in lasts:
         why.append("The bus, with estimated coefficients, comes out the least sensitive class "
-                   "(below the car), where the dissertation has the car far below all others.")
+                   "(below the car), where the dissertation has the car far below all others"
+                   + ("; on the shipped surfaces the two are within about 1 m/s at a 10-m "
+                      "anemometer and swap with speed and level" if whole else "") + ".")
     why.append("The quasi-static model has no driver and no yaw dynamics; the dissertation's "
-               "order comes from its dynamic models.")
+               "order comes from its dynamic models"
+               + (", as the shipped surfaces' does (the 1-cos gust with sampled amplitude and "
+                  "duration, no turbulence)" if whole else "") + ".  The classes' u0 are at "
+               "their own reference heights (1.2 m for the light trailer, 1.5 m for the car, "
+               "3 m for the van and the bus, 4 m for the truck), as the dissertation applies "
+               "u0 at the vehicle without stating a height; at one 10-m anemometer the low "
+               "classes read as less sensitive.")
     it.why = "  ".join(why)
     return it
 
@@ -540,7 +628,7 @@ def _order_checks(orders):
     ]
 
 
-def item_truck_angle(catalogue, cfg, figures, progress):
+def item_truck_angle(catalogue, cfg, figures, progress, built=None):
     """Truck worst near alpha_w = 30 deg (figure 7.14), on a fine angle grid."""
     from cw_ros.vehicles.ranking import critical_amplitude, load_model, single_gust_probability
     it = Item("truck_angle", "The truck's worst wind angle",
@@ -583,6 +671,19 @@ def item_truck_angle(catalogue, cfg, figures, progress):
                           [["P_G"] + [it.num(f"dyn {a:.0f}", p)
                                       for a, p in zip(cfg.dyn_angles_deg, probs)]])
     it.lines += ["", f"Worst angle, dynamic: **{it.num('dyn worst angle', dworst)} deg**."]
+    truck_built = (built or {}).get("truck")
+    bworst = None
+    if truck_built is not None:
+        on_grid = [a for a in np.degrees(truck_built.wind_angle) if a >= -1e-9]
+        bcrit = [_crit(truck_built, 1e-2, V60, "dry", math.radians(a)) for a in on_grid]
+        bworst = float(on_grid[int(np.nanargmin(bcrit))])
+        it.lines += ["", "The shipped truck surface, built by simulation (its grid's angles), "
+                     "u0 (m/s, at its reference height) at P_G = 1e-2, 60 km/h, dry:", ""]
+        it.lines += _md_table(["alpha_w (deg)"] + [f"{a:.0f}" for a in on_grid],
+                              [["u0 (m/s)"] + [it.num(f"surface {a:.0f}", c)
+                                               for a, c in zip(on_grid, bcrit)]])
+        it.lines += ["", "Worst angle, shipped surface: "
+                     f"**{it.num('surface worst angle', bworst)} deg**."]
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
@@ -602,7 +703,9 @@ def item_truck_angle(catalogue, cfg, figures, progress):
     it.figures.append(path)
     grid = ", ".join(f"{a:g}" for a in cfg.dyn_angles_deg)
     it.summary = ("worst at 30 deg", f"worst at {fmt(worst)} deg",
-                  f"worst at {fmt(dworst)} deg (of {grid})")
+                  f"worst at {fmt(dworst)} deg (of {grid})"
+                  + (f"; shipped surface worst at {fmt(bworst)} deg" if bworst is not None
+                     else ""))
     off = [m for m, w in (("quasi-static", worst), ("dynamic", dworst)) if w > 0.0]
     at30 = [m for m, w in (("quasi-static", worst), ("dynamic", dworst)) if w == 30.0]
     agree = (f"Off 0 deg with wind from ahead, as in the dissertation, in the "
@@ -1178,6 +1281,19 @@ def _surfaces(surfaces_dir):
     return out, (folder, moved)
 
 
+def _built_surfaces():
+    """The shipped default surfaces built by simulation (issue 10, item 5), by class name."""
+    shipped = Path(__file__).resolve().parents[2] / "config" / "surfaces"
+    out = {}
+    for n in ORDER_CLASSES + ("train",):
+        path = shipped / f"{n}.npz"
+        if path.exists():
+            s = load_surface(path)
+            if s.metadata.get("model") == "dynamic":
+                out[n] = s
+    return out
+
+
 def build_report(quick=False, figures="docs/figures/fidelity", surfaces_dir=None,
                  seed=20151214, out="docs/fidelity.md", progress=None):
     """Compute every item, write the Markdown to ``out`` (atomically) and the figures.
@@ -1207,11 +1323,14 @@ def build_report(quick=False, figures="docs/figures/fidelity", surfaces_dir=None
     figures = Path(figures)
     figures.mkdir(parents=True, exist_ok=True)
     surfaces, source = _surfaces(surfaces_dir)
+    built = _built_surfaces()
     catalogue = load_catalogue(default_vehicle_directory(), ORDER_CLASSES + ("train",))
-    steps = [("car", lambda: item_car(surfaces, catalogue, cfg, progress)),
-             ("trailer", lambda: item_trailer(surfaces, catalogue, cfg, progress)),
-             ("ordering", lambda: item_ordering(surfaces, catalogue, cfg, figures, progress)),
-             ("truck angle", lambda: item_truck_angle(catalogue, cfg, figures, progress)),
+    steps = [("car", lambda: item_car(surfaces, catalogue, cfg, progress, built)),
+             ("trailer", lambda: item_trailer(surfaces, catalogue, cfg, progress, built)),
+             ("ordering", lambda: item_ordering(surfaces, catalogue, cfg, figures, progress,
+                                                built)),
+             ("truck angle", lambda: item_truck_angle(catalogue, cfg, figures, progress,
+                                                      built)),
              ("mass and height", lambda: item_mass_height(catalogue, cfg, progress)),
              ("rail FORM/LS", lambda: item_rail_form_ls(catalogue, cfg, figures, progress)),
              ("rail acceleration", lambda: item_rail_accel(catalogue, cfg, progress)),
@@ -1241,9 +1360,13 @@ def build_report(quick=False, figures="docs/figures/fidelity", surfaces_dir=None
 def _markdown(items, cfg, source, seconds, timings, out, figures):
     base = Path(out).parent if out is not None else Path(".")
     folder, moved = source
-    where = f"`{_rel(folder, base)}`" + (
-        f" ({', '.join(moved)}: `{_rel(folder / 'quasi_static', base)}`, the shipped default "
-        "there being the dynamic model)" if moved else "")
+    if moved and len(moved) == len(ORDER_CLASSES) + 1:
+        where = (f"`{_rel(folder / 'quasi_static', base)}` (the shipped defaults in "
+                 f"`{_rel(folder, base)}` are built by simulation)")
+    else:
+        where = f"`{_rel(folder, base)}`" + (
+            f" ({', '.join(moved)}: `{_rel(folder / 'quasi_static', base)}`, the shipped "
+            "default there being the dynamic model)" if moved else "")
     lines = ["# Fidelity report: the project's numbers beside the dissertation's", "",
              "Generated by `crosswind surfaces fidelity"
              + (" --quick" if cfg.quick else "") + f"` (`cw_ros.batch.fidelity`, seed "

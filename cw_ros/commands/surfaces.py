@@ -1,19 +1,20 @@
 """``crosswind surfaces build|show|plot|critical|fidelity``: build, inspect, tabulate surfaces.
 
-``build --model quasi-static [--vehicles DIR] [--classes ...] [--out DIR] [--samples N]
-[--seed S]`` writes ``<out>/<class>.npz`` for each class (atomically); the grid options exist so
-that a test can build a tiny surface.  ``build --model dynamic [--classes ...] [--preset ci|default]
-[--workers N | --scheduler ADDRESS] [--seed S] [--acceleration A] [--gust-model MODEL.json]
-[--turbulence] [--log-dir DIR | --no-log]`` builds road classes and the train (straight track
-and the R = 2000 m curve, wind from either side) by simulation (``cw_ros.batch.generate``) on
-the preset's grid and settings, with a progress bar on stderr, resumable from
-``<out>/<class>.npz.progress/`` (removed once the surface is written) and the same for any
-``--workers`` or Dask cluster; each build's MCAP log goes to ``<out>/build_logs/<class>``
-(``crosswind surfaces explain``).  ``show FILE`` prints the axes (u0 in m/s, v0 in km/h,
-alpha_w in degrees), the metadata and a small table of P_G.  ``plot FILES --out DIR`` draws
-characteristic curves (``cw_ros.batch.curves``), ``critical FILES --probabilities ...`` prints
-the critical-wind table (``cw_ros.batch.critical``) and ``fidelity`` writes the fidelity report
-(``cw_ros.batch.fidelity``).
+``build --model quasi-static [--vehicles DIR] [--classes ...] [--out DIR] [--samples N] [--seed
+S]`` writes ``<out>/<class>.npz`` for each class (atomically; default out
+``config/surfaces/quasi_static``: the shipped defaults in ``config/surfaces`` are the dynamic
+model's); the grid options exist so that a test can build a tiny surface. ``build --model
+dynamic [--classes ...] [--preset ci|default] [--workers N | --scheduler ADDRESS] [--seed S]
+[--acceleration A] [--gust-model MODEL.json] [--turbulence] [--log-dir DIR | --no-log]`` builds
+road classes and the train (straight track and the R = 2000 m curve, wind from either side) by
+simulation (``cw_ros.batch.generate``) on the preset's grid and settings, with a progress bar on
+stderr, resumable from ``<out>/<class>.npz.progress/`` (removed once the surface is written) and
+the same for any ``--workers`` or Dask cluster; each build's MCAP log goes to
+``<out>/build_logs/<class>`` (``crosswind surfaces explain``). ``show FILE`` prints the axes (u0
+in m/s, v0 in km/h, alpha_w in degrees), the metadata and a small table of P_G. ``plot FILES
+--out DIR`` draws characteristic curves (``cw_ros.batch.curves``), ``critical FILES
+--probabilities ...`` prints the critical-wind table (``cw_ros.batch.critical``) and
+``fidelity`` writes the fidelity report (``cw_ros.batch.fidelity``).
 """
 
 import json
@@ -80,8 +81,10 @@ def register(subparsers):
                    help="folder of <class>.yaml files (default: config/vehicles)")
     b.add_argument("--classes", nargs="+", choices=CLASS_NAMES, default=list(ROAD_CLASSES),
                    help="classes to build (default: the six road classes)")
-    b.add_argument("--out", type=Path, default=Path("config/surfaces"),
-                   help="output folder (default: config/surfaces)")
+    b.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: config/surfaces for the dynamic model, whose "
+                        "files are the shipped defaults; config/surfaces/quasi_static for the "
+                        "quasi-static one, so that it never overwrites them)")
     b.add_argument("--samples", type=int, default=surface_build.DEFAULT_SAMPLES,
                    help="coefficient samples per class")
     b.add_argument("--seed", type=int, default=surface_build.DEFAULT_SEED)
@@ -243,12 +246,17 @@ def _grid(start, stop, step):
     return start + step * np.arange(n + 1)
 
 
+DEFAULT_OUT = Path("config/surfaces")   # the shipped defaults, built by simulation
+
+
 def run_build(args):
     """Build and write the surfaces; returns the exit status."""
     if args.samples < 2:
         raise ValueError(f"--samples must be >= 2, got {args.samples}")
     directory = args.vehicles or default_vehicle_directory()
     catalogue = load_catalogue(directory, args.classes)
+    if args.out is None:
+        args.out = DEFAULT_OUT if args.model == "dynamic" else DEFAULT_OUT / "quasi_static"
     args.out.mkdir(parents=True, exist_ok=True)
     if args.model == "dynamic":
         return _run_dynamic(args, catalogue)
