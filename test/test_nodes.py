@@ -122,11 +122,13 @@ def chain(tmp_path, ros_workspace):
         stop(proc)
 
 
-def storm(rng, minutes_up=40, minutes_peak=10, peak=30.0, base=8.0, rate=1.0):
-    """Mean wind ramping from base to peak, holding, then dropping to base; noisy samples."""
-    t_up, t_peak = minutes_up * 60, minutes_peak * 60
-    t = np.arange(0, t_up + t_peak, 1.0 / rate)
-    u0 = np.where(t < t_up, base + (peak - base) * t / t_up, peak)
+def storm(rng, minutes_up=40, minutes_peak=10, peak=30.0, base=8.0, rate=1.0, minutes_calm=0):
+    """Mean wind at base for ``minutes_calm``, ramping from base to peak, holding; noisy
+    samples (the caller drops it to calm)."""
+    t_calm, t_up, t_peak = minutes_calm * 60, minutes_up * 60, minutes_peak * 60
+    t = np.arange(0, t_calm + t_up + t_peak, 1.0 / rate)
+    ramp = np.clip((t - t_calm) / t_up, 0.0, 1.0)
+    u0 = base + (peak - base) * ramp
     return t, np.maximum(u0 * (1 + 0.12 * rng.standard_normal(t.size)), 0.0)
 
 
@@ -140,12 +142,15 @@ def test_storm_raises_classes_in_order_and_lowers_only_after_hold_time(chain):
         drv.connected(proc)
         rng = np.random.default_rng(5)
         direction = math.radians(90.0)  # from the east across a north-bound road: alpha_w = 0
-        t, u = storm(rng)
+        # a calm quarter hour first: the start-up fail-safe lifts (ten minutes of good data)
+        # while every class is still at NONE, so that each one's rise is seen (the van of the
+        # shipped surfaces is advised near 12.7 m/s at 10 m, reached 8.5 min into the ramp)
+        t, u = storm(rng, minutes_calm=15)
         drv.play(T0 + t, u, direction)
         t_drop = T0 + t[-1] + 1
         calm = np.arange(0, 1500.0) + t_drop
         drv.play(calm, np.maximum(3.0 + 0.3 * rng.standard_normal(calm.size), 0), direction)
-        peer.spin_until(lambda: drv.warnings and drv.levels()[-1][0] >= calm[-1] - 5, 30)
+        peer.spin_until(lambda: drv.warnings and drv.levels()[-1][0] >= calm[-1] - 5, 90)
     assert proc.poll() is None, "the chain died"
     history = drv.levels()
     assert history, "no warning received"

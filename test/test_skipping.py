@@ -65,24 +65,39 @@ def _compare(bag, site, policies, tmp_path, step_by_step=True):
     return fast
 
 
-def test_storm_with_dropouts_every_road_policy(tmp_path):
+# with the shipped surfaces (built by simulation) and the quasi-static ones.  The record's raw
+# table (cw_ros.warning.raw_table) decides every snapshot of this storm; without it (streaming
+# statistics) the bounds of cw_ros.warning.skipping do.  The level proof (_LevelBound: a
+# Lipschitz bound with the table's largest node-to-node slope of log P_G) never fires on the
+# dynamic files, whose log P_G falls to the 1e-12 floor within one u0 or angle step; it is
+# exercised on the quasi-static files
+@pytest.mark.parametrize("surfaces", ["", "quasi_static"])
+def test_storm_with_dropouts_every_road_policy(tmp_path, surfaces):
     scenario = StormScenario(anemometers=(Anemometer("mast", "/t/wind"),
                                           Anemometer("pier", "/t/pier", x=300.0)),
                              duration=1200.0, sample_rate=1.0, closest_approach=20e3, seed=7,
                              faults=Faults(dropouts_per_hour=8.0, dropout_seconds=60.0))
     bag = tmp_path / "storm"
     write_bag(bag, synthesize(scenario), {"mast": "/t/wind", "pier": "/t/pier"})
-    site = write_site(tmp_path / "site.yaml", hold_time=300.0, stale_after=10.0, extra={
-        "anemometers": [{"id": "mast", "topic": "/t/wind", "height": 10.0,
-                         "roughness_length": 0.05},
-                        {"id": "pier", "topic": "/t/pier", "height": 10.0,
-                         "roughness_length": 0.05}]})
+    site = write_site(tmp_path / "site.yaml", hold_time=300.0, stale_after=10.0,
+                      surfaces=ROOT / "config" / "surfaces" / surfaces, extra={
+                          "anemometers": [{"id": "mast", "topic": "/t/wind", "height": 10.0,
+                                           "roughness_length": 0.05},
+                                          {"id": "pier", "topic": "/t/pier", "height": 10.0,
+                                           "roughness_length": 0.05}]})
     fast = _compare(bag, site, ROAD_POLICIES, tmp_path)
     assert any(c.fail_safe for cs in fast.changes.values() for c in cs)    # dropouts bit
     assert any(c.level_to == 2 for c in fast.changes["risk"])             # a speed limit
     counts = fast.evaluations["risk"]
     assert counts["skipped"] > 4 * counts["evaluated"]
-    assert counts["levels_proved"] > 0 and counts["levels_computed"] > 0   # both ways taken
+    streamed = analyze(bag, site, policies=ROAD_POLICIES, out=tmp_path / "streamed", plot=False,
+                       batch_statistics=False)
+    assert _everything(streamed) == _everything(fast)
+    assert _warnings(tmp_path / "streamed") == _warnings(tmp_path / "fast")
+    counts = streamed.evaluations["risk"]
+    assert counts["levels_computed"] > 0 and counts["limits_proved"] > 0
+    if surfaces == "quasi_static":
+        assert counts["levels_proved"] > 0                                 # both ways taken
 
 
 # gaps beyond and within the limit; and the bench's site: the warning node's own stale limit

@@ -13,11 +13,12 @@ warning node receives: float32-rounded mean, turbulence intensity and direction)
 - ``u0`` inside the grid's ``u0`` range and every angle inside its ``alpha_w`` range, the
   class's reference speed inside the ``v0`` range (outside, the surface switches to its
   above-range value or worst-over-axis rules: the exact path decides);
-- ``log P_G`` of the worst angle farther than ``MARGIN`` from both thresholds, the two angles
-  of a two-way site not within ``MARGIN`` of each other unless equal (which angle is "worst"
-  picks the angle of the speed-limit scan);
+- ``log P_G`` of the worst angle farther than ``MARGIN`` from both thresholds;
 - for a level at or above ``restricted``: every scan point up to the first exceedance farther
-  than ``MARGIN`` from ``log restricted``.
+  than ``MARGIN`` from ``log restricted``; where the two angles of a two-way site are within
+  ``MARGIN`` of each other (and not equal), which one is "worst" picks the scan's angle, so
+  the scans at both angles must meet that and stop at the same point (a saturated surface,
+  P_G = 1 at both angles, is the common case).
 
 ``MARGIN`` (1e-9 in ``log P``) covers the differences between this array evaluation and the
 policy's scalar one: the interpolation's rounding (~1e-13), numpy's vector ``sin``/``cos``/
@@ -157,18 +158,21 @@ def risk_raw_table(policy, site, surfaces, condition, anemometer, mean, ti, dire
         level = np.where(lp < log_adv, NONE, ADVISORY).astype(np.int8)
         level[beyond] = CLOSED
         limit = np.full(n, math.nan)
-        ok &= ~(tie & (lp > log_res) & ~beyond)
         high = np.flatnonzero(ok & (lp > log_res) & ~beyond)
         if high.size:
-            excess, scan = _scan_excess(surface, table, col, u_in[high], worst_angle[high])
-            excess -= log_res
-            k_scan = scan.size
-            above = excess > 0.0
-            k = np.where(above.any(axis=1), np.argmax(above, axis=1), k_scan)
-            # every scan point up to and including the first exceedance decides the answer
-            upto = np.arange(k_scan)[None, :] <= k[:, None]
-            dist = np.where(upto, np.abs(excess), np.inf).min(axis=1)
+            k, dist, scan = _first_exceedance(surface, table, col, u_in[high],
+                                              worst_angle[high], log_res)
             ok[high] &= dist > margin[high]
+            # a near tie of the two angles (both at P_G = 1 on a saturated surface, say): the
+            # policy may scan either angle, so the entry is certain only where both scans give
+            # the same first exceedance, each clear of its margin
+            tied = np.flatnonzero(tie[high])
+            if tied.size:
+                other = np.where(worst_angle[high][tied] == a_in[0][high][tied],
+                                 a_in[1][high][tied], a_in[0][high][tied])
+                k2, dist2, _ = _first_exceedance(surface, table, col, u_in[high][tied], other,
+                                                 log_res)
+                ok[high[tied]] &= (k2 == k[tied]) & (dist2 > margin[high][tied])
             v_max = np.where(k == 0, math.nan, scan[np.maximum(k - 1, 0)])
             restricted = np.isfinite(v_max) & (v_max >= th.min_speed)
             level[high] = np.where(restricted, RESTRICTED, CLOSED)
@@ -209,6 +213,21 @@ def _bilinear(surface, plane, u0, alpha):
     ta = np.clip((alpha - axis_a[ia]) / (axis_a[ia + 1] - axis_a[ia]), 0.0, 1.0)
     return ((1.0 - tu) * (1.0 - ta) * plane[iu, ia] + (1.0 - tu) * ta * plane[iu, ia + 1]
             + tu * (1.0 - ta) * plane[iu + 1, ia] + tu * ta * plane[iu + 1, ia + 1])
+
+
+def _first_exceedance(surface, table, col, u0, alpha, log_res):
+    """The first ``v0`` scan point above ``log_res`` per row, and how clear the scan is of it.
+
+    Returns ``(k, distance, scan)``: the index of that point (the scan's length if none), the
+    smallest distance to ``log_res`` of every point up to it, and the scan.
+    """
+    excess, scan = _scan_excess(surface, table, col, u0, alpha)
+    excess -= log_res
+    above = excess > 0.0
+    k = np.where(above.any(axis=1), np.argmax(above, axis=1), scan.size)
+    # every scan point up to and including the first exceedance decides the answer
+    upto = np.arange(scan.size)[None, :] <= k[:, None]
+    return k, np.where(upto, np.abs(excess), np.inf).min(axis=1), scan
 
 
 def _scan_excess(surface, table, col, u0, alpha):
