@@ -1305,7 +1305,9 @@ def build_report(quick=False, figures="docs/figures/fidelity", surfaces_dir=None
     figures : path
         Folder of the PNG figures.
     surfaces_dir : path, optional
-        Folder of the quasi-static surfaces (default ``config/surfaces``).
+        Folder of the quasi-static surfaces (default ``config/surfaces/quasi_static`` for the
+        classes whose shipped default is built by simulation).  The shipped surfaces built by
+        simulation (``_built_surfaces``) are read beside them whatever this folder.
     seed : int
         Root seed of every random draw in the report.
     out : path or None
