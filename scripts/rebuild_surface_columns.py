@@ -19,6 +19,7 @@ simulation where g was constant but for its rounding, ``dynamic.G_CONSTANT_RTOL`
 """
 
 import argparse
+import collections
 import pathlib
 import shlex
 import sys
@@ -40,10 +41,8 @@ def rebuild_column(surface, index, work):
     """``(estimate, bound, calls, methods)`` of one column, as the builder stores them."""
     from cw_ros.surfaces import dynamic
     p, up, records = dynamic.rebuild_column(surface, index, work)
-    methods = {}
-    for r in records:
-        methods[r["method"]] = methods.get(r["method"], 0) + 1
-    return p, up, sum(r["n_calls"] for r in records), methods
+    return (p, up, sum(r["n_calls"] for r in records),
+            dict(collections.Counter(r["method"] for r in records)))
 
 
 def main(argv=None):
@@ -68,7 +67,7 @@ def main(argv=None):
         print(f"{args.file}: no column to rebuild")
         return 0
     p, up = s.probability_table.copy(), s.probability_upper_table.copy()
-    calls, methods = 0, {}
+    calls, methods = 0, collections.Counter()
     with tempfile.TemporaryDirectory() as work:
         for index in columns:
             cp, cu, n, m = rebuild_column(s, index, work)
@@ -78,12 +77,11 @@ def main(argv=None):
                   f"{up[:, iv, ia, ic].max():.3g} -> {cu.max():.3g}, {n} calls, {m}")
             p[:, iv, ia, ic], up[:, iv, ia, ic] = cp, cu
             calls += n
-            for k, v in m.items():
-                methods[k] = methods.get(k, 0) + v
+            methods.update(m)
     meta = s.copy_metadata()
     meta.setdefault("patched", []).append({
         "columns": [list(c) for c in columns], "index": "(i_v, i_a, i_c)",
-        "reason": args.reason, "limit_state_calls": int(calls), "methods_used": methods,
+        "reason": args.reason, "limit_state_calls": int(calls), "methods_used": dict(methods),
         "code_version": code_version(),
         "command": "python scripts/rebuild_surface_columns.py " + shlex.join(
             sys.argv[1:] if argv is None else argv)})

@@ -168,11 +168,12 @@ def risk_raw_table(policy, site, surfaces, condition, anemometer, mean, ti, dire
             # the same first exceedance, each clear of its margin
             tied = np.flatnonzero(tie[high])
             if tied.size:
-                other = np.where(worst_angle[high][tied] == a_in[0][high][tied],
-                                 a_in[1][high][tied], a_in[0][high][tied])
-                k2, dist2, _ = _first_exceedance(surface, table, col, u_in[high][tied], other,
+                rows_t = high[tied]
+                other = np.where(worst_angle[rows_t] == a_in[0][rows_t], a_in[1][rows_t],
+                                 a_in[0][rows_t])
+                k2, dist2, _ = _first_exceedance(surface, table, col, u_in[rows_t], other,
                                                  log_res)
-                ok[high[tied]] &= (k2 == k[tied]) & (dist2 > margin[high][tied])
+                ok[rows_t] &= (k2 == k[tied]) & (dist2 > margin[rows_t])
             v_max = np.where(k == 0, math.nan, scan[np.maximum(k - 1, 0)])
             restricted = np.isfinite(v_max) & (v_max >= th.min_speed)
             level[high] = np.where(restricted, RESTRICTED, CLOSED)
