@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# `make demo`: the shipped storm through the live nodes, accelerated, and what they decided.
+# `make demo`: the severe storm through the live nodes, accelerated, and what they decided.
 #
 # Starts `bringup` (wind_stats + wind_warning, use_sim_time) with the shipped site and surfaces,
-# a recorder of the warnings, and `replay` of data/demo_storm at DEMO_RATE (default 100: the
-# two-hour storm in 72 s); then prints the timeline of level changes per vehicle class and
+# a recorder of the warnings, and `replay` of DEMO_BAG (default data/severe_storm, where every
+# road class rises; data/demo_storm is the milder shipped storm) at DEMO_RATE (default 100: the
+# three-hour storm in 108 s); then prints the timeline of level changes per vehicle class and
 # the path of the plot.  Everything it writes goes to DEMO_OUT (default out/demo).
 #
 # DEMO_SERVE=1 also starts `operator_page` on DEMO_HOST:DEMO_PORT (default 127.0.0.1:8080),
@@ -14,7 +15,7 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$ROOT"
 OUT=${DEMO_OUT:-out/demo}
 RATE=${DEMO_RATE:-100}
-BAG=${DEMO_BAG:-data/demo_storm}
+BAG=${DEMO_BAG:-data/severe_storm}
 BIN=install/cw_ros/lib/cw_ros          # where `ros2 run cw_ros <exe>` looks
 SERVE=${DEMO_SERVE:-0}
 HOST=${DEMO_HOST:-127.0.0.1}

@@ -57,6 +57,52 @@ def test_synthesis_is_deterministic_for_a_seed_and_follows_the_storm_mean():
         assert abs(speed[block].mean() - u0[block].mean()) < 0.05 * u0[block].mean() + 0.5
 
 
+def test_the_default_track_is_the_eastward_one_bit_for_bit():
+    explicit = synthesize(StormScenario(**{**SHORT.__dict__, "track_bearing": 90.0}))
+    for x, y in zip(synthesize(SHORT)["mast"], explicit["mast"]):
+        np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("bearing", [152.0, 332.0, 17.5])
+def test_a_turned_track_is_the_eastward_one_turned(bearing):
+    """Turning the track and every anemometer's position about the site by the same angle
+    turns the record's directions by that angle and changes nothing else (the Holland field
+    is axisymmetric); the reference is the eastward track with the positions unturned."""
+    turn = math.radians(bearing - 90.0)      # clockwise, as bearings are
+    places = [(0.0, 0.0), (-400.0, -200.0)]
+    def turned(x, y):   # a clockwise rotation of (east, north)
+        return (x * math.cos(turn) + y * math.sin(turn), -x * math.sin(turn) + y * math.cos(turn))
+    base = dict(SHORT.__dict__, duration=1200.0)
+    east = synthesize(StormScenario(**{**base, "anemometers": tuple(
+        Anemometer(f"a{i}", f"/t/a{i}", x, y) for i, (x, y) in enumerate(places))}))
+    rotated = synthesize(StormScenario(**{**base, "track_bearing": bearing, "anemometers": tuple(
+        Anemometer(f"a{i}", f"/t/a{i}", *turned(x, y)) for i, (x, y) in enumerate(places))}))
+    for key in east:
+        np.testing.assert_array_equal(east[key][0], rotated[key][0])
+        np.testing.assert_allclose(rotated[key][1], east[key][1], rtol=1e-9)
+        shift = np.angle(np.exp(1j * (rotated[key][2] - east[key][2] - turn)))
+        np.testing.assert_allclose(shift, 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_at_the_closest_approach_the_wind_blows_along_the_track(side):
+    """Northern hemisphere, tangential (anticlockwise) wind: on the track's right the wind at
+    the closest approach blows the way the storm moves, from ``bearing + 180``; on its left
+    against it, from ``bearing``.  The speed is eq. 6.1's gradient wind at that radius on the
+    log law, with only the turbulence on top."""
+    from cw_ros.wind.storm import HollandStorm, gradient_wind_speed, speed_at_height
+    scenario = StormScenario(anemometers=(Anemometer("mast", "/t/wind"),), duration=600.0,
+                             sample_rate=2.0, closest_approach=side * 45e3, seed=3,
+                             track_bearing=152.0)
+    t, speed, direction, _ = synthesize(scenario)["mast"]
+    mid = np.abs(t - t[0] - 300.0) < 30.0
+    expected = 332.0 if side > 0 else 152.0
+    mean_direction = math.degrees(np.angle(np.mean(np.exp(1j * direction[mid])))) % 360.0
+    assert abs((mean_direction - expected + 180.0) % 360.0 - 180.0) < 10.0   # turbulence
+    u0 = float(speed_at_height(gradient_wind_speed(45e3, HollandStorm()), 10.0, 0.05))
+    assert abs(speed[mid].mean() - u0) < 0.15 * u0
+
+
 def test_faults_remove_freeze_and_spike_samples():
     clean = synthesize(SHORT)["mast"]
     faulty = synthesize(StormScenario(**{**SHORT.__dict__, "faults": Faults(

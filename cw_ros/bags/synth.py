@@ -73,9 +73,16 @@ class StormScenario:
     height, roughness_length : float
         Sensor height and terrain roughness, m.
     closest_approach : float
-        Distance of the storm track from the site, m (north of the site; the storm moves east).
+        Distance of the storm track from the site, m, with the site on the track's right
+        (for the default eastward track: north of the site); negative puts it on the left.
     translation_speed : float
         Speed of the storm centre, m/s; the closest approach is at mid-record.
+    track_bearing : float
+        Direction the storm centre moves towards, degrees clockwise from north (default 90:
+        east).  On the track's right in the northern hemisphere the tangential wind at the
+        closest approach blows along the track, from ``track_bearing + 180`` degrees (the
+        storm's stronger side, where its translation adds to the rotation in a real storm;
+        the Holland field here is symmetric).
     storm : HollandStorm
         Pressure field parameters (default: section 6.1.3).
     start_time : float
@@ -91,6 +98,7 @@ class StormScenario:
     roughness_length: float = 0.05
     closest_approach: float = 60e3
     translation_speed: float = 20.0
+    track_bearing: float = 90.0
     storm: HollandStorm = HollandStorm()
     start_time: float = 1_766_000_000.0
     seed: int = 0
@@ -102,6 +110,10 @@ class StormScenario:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+        if not (isinstance(self.track_bearing, (int, float))
+                and math.isfinite(self.track_bearing)):
+            raise ValueError(f"track_bearing: must be a finite number of degrees, got "
+                             f"{self.track_bearing!r}")
         if self.height <= self.roughness_length:
             raise ValueError(f"height: {self.height} m must exceed the roughness length "
                              f"{self.roughness_length} m")
@@ -122,7 +134,14 @@ def synthesize(scenario):
     n = int(round(scenario.duration * scenario.sample_rate))
     t_rel = np.arange(n) * dt
     half = scenario.duration / 2.0
-    centre_start = (-scenario.translation_speed * half, scenario.closest_approach)
+    ahead = _unit_towards(scenario.track_bearing)      # (east, north) of the motion
+    right = (ahead[1], -ahead[0])                      # the track's right-hand side
+    # the closest approach (mid-record) puts the site closest_approach to the track's right
+    centre_start = (-scenario.closest_approach * right[0] - scenario.translation_speed * half
+                    * ahead[0],
+                    -scenario.closest_approach * right[1] - scenario.translation_speed * half
+                    * ahead[1])
+    velocity = (scenario.translation_speed * ahead[0], scenario.translation_speed * ahead[1])
     records = {}
     for anemometer in scenario.anemometers:
         z = anemometer.height or scenario.height
@@ -131,8 +150,8 @@ def synthesize(scenario):
                              f"roughness length {scenario.roughness_length} m")
         length = float(along_wind_length_scale(z, scenario.roughness_length))
         u0, direction0 = fixed_site_history(
-            t_rel, (anemometer.x, anemometer.y), centre_start, (scenario.translation_speed, 0.0),
-            z=z, z0=scenario.roughness_length, storm=scenario.storm)
+            t_rel, (anemometer.x, anemometer.y), centre_start, velocity, z=z,
+            z0=scenario.roughness_length, storm=scenario.storm)
         sigma = turbulence_std(u0, z, scenario.roughness_length)
         u_turb = nonar(u0, dt, sigma, length, rng)
         v_turb = nonar(u0, dt, SIGMA_V_OVER_SIGMA_U * sigma, length, rng, component="v")
@@ -143,6 +162,15 @@ def synthesize(scenario):
         t = scenario.start_time + t_rel
         records[anemometer.id] = _inject_faults(t, speed, direction, scenario, rng)
     return records
+
+
+def _unit_towards(bearing_deg):
+    """(east, north) unit vector towards a bearing; exact at multiples of 90 degrees."""
+    quarter = bearing_deg / 90.0
+    if quarter == round(quarter):   # sin/cos of pi/2 etc. are off by 1e-16; keep them exact
+        return [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)][int(round(quarter)) % 4]
+    angle = math.radians(bearing_deg)
+    return math.sin(angle), math.cos(angle)
 
 
 def _inject_faults(t, speed, direction, scenario, rng):

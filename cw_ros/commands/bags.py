@@ -42,9 +42,13 @@ def register(subparsers):
     synth.add_argument("--roughness", type=float, default=0.05,
                        help="roughness length z0, m (table 2.1: 0.05 open farmland)")
     synth.add_argument("--closest-approach", type=float, default=60.0,
-                       help="distance of the storm track from the site, km")
+                       help="distance of the storm track from the site, km (the site on the "
+                            "track's right; negative: on its left)")
     synth.add_argument("--translation-speed", type=float, default=20.0,
                        help="speed of the storm centre, m/s")
+    synth.add_argument("--track-bearing", type=float, default=90.0,
+                       help="direction the storm centre moves towards, degrees clockwise "
+                            "from north")
     synth.add_argument("--central-pressure", type=float, default=970.0,
                        help="storm central pressure, hPa (section 6.1.3: 970)")
     synth.add_argument("--start", type=float, default=1_766_000_000.0,
@@ -162,6 +166,7 @@ def synth_storm(args):
         anemometers=tuple(anemometers), duration=args.duration, sample_rate=args.sample_rate,
         height=args.height, roughness_length=args.roughness,
         closest_approach=args.closest_approach * 1e3, translation_speed=args.translation_speed,
+        track_bearing=args.track_bearing,
         storm=HollandStorm(pressure_centre=args.central_pressure * 100.0),
         start_time=args.start, seed=args.seed,
         faults=Faults(dropouts_per_hour=args.dropouts_per_hour,
