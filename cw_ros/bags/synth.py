@@ -137,10 +137,8 @@ def synthesize(scenario):
     ahead = _unit_towards(scenario.track_bearing)      # (east, north) of the motion
     right = (ahead[1], -ahead[0])                      # the track's right-hand side
     # the closest approach (mid-record) puts the site closest_approach to the track's right
-    centre_start = (-scenario.closest_approach * right[0] - scenario.translation_speed * half
-                    * ahead[0],
-                    -scenario.closest_approach * right[1] - scenario.translation_speed * half
-                    * ahead[1])
+    side, behind = scenario.closest_approach, scenario.translation_speed * half
+    centre_start = (-side * right[0] - behind * ahead[0], -side * right[1] - behind * ahead[1])
     velocity = (scenario.translation_speed * ahead[0], scenario.translation_speed * ahead[1])
     records = {}
     for anemometer in scenario.anemometers:
