@@ -33,8 +33,9 @@ def _free_port():
 @pytest.mark.ros
 def test_demo_serve_prints_the_address_and_serves_until_interrupted(tmp_path, ros_workspace):
     port = _free_port()
+    # the milder two-hour storm: serving is what is tested, not the severe storm's 3 h
     env = dict(os.environ, DEMO_SERVE="1", DEMO_RATE="400", DEMO_PORT=str(port),
-               DEMO_OUT=str(tmp_path / "demo"))
+               DEMO_OUT=str(tmp_path / "demo"), DEMO_BAG=str(ROOT / "data" / "demo_storm"))
     proc = subprocess.Popen(["bash", str(ROOT / "scripts" / "demo.sh")], cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)

@@ -23,8 +23,8 @@ DISSERTATION = next((base / "shared" / "reference" /
                      "zhang-2015-crosswind-stability-dissertation.txt"
                      for base in (ROOT.parent, ROOT.parent.parent)
                      if (base / "shared" / "reference").is_dir()), ROOT / "missing")
-KEYS = ("car_60", "clt_wet_60", "ordering", "truck_angle", "mass_height", "rail_form_ls",
-        "rail_accel", "rail_sides", "table61", "morris")
+KEYS = ("car_60", "clt_wet_60", "ordering", "storm_order", "truck_angle", "mass_height",
+        "rail_form_ls", "rail_accel", "rail_sides", "table61", "morris")
 
 
 @pytest.fixture(scope="module")

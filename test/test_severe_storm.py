@@ -77,6 +77,14 @@ def test_every_road_class_of_the_demo_viaduct_rises_to_a_restriction(first_rises
         assert times[ADVISORY] <= times[RESTRICTED]
 
 
+def test_first_reached_gives_the_times_read_from_the_changes(first_rises):
+    """``AnalysisResult.first_reached`` (what the fidelity report's storm item uses) against
+    the times read here from the level changes."""
+    result, rises = first_rises
+    for level in (ADVISORY, RESTRICTED):
+        assert result.first_reached(level) == {c: t[level] for c, t in rises.items()}
+
+
 def test_the_classes_rise_in_an_order_that_keeps_the_texts_statements(first_rises):
     """Section 7.3, line 2656 (dry, figure 7.9): the truck and the car with a light trailer
     are the most easily influenced; the van more than the bus and the car with a large

@@ -126,6 +126,25 @@ class AnalysisResult:
         self.series["decision_time"][policy].append(time)
         self._previous[policy] = decision
 
+    def first_reached(self, level, policy=None):
+        """Class -> the time (s) it first stands at ``level`` or above after start-up.
+
+        Counted once the class's start-up fail-safe is over: None where it never does in the
+        record, the time the fail-safe ends where the class is already there then.  The time
+        a storm raises each class, in its order.
+        """
+        policy = self.policies[0] if policy is None else policy
+        out = {}
+        for vehicle_class, states in self.states[policy].items():
+            started = False
+            out[vehicle_class] = None
+            for t, lv, fail_safe in states:
+                started = started or not fail_safe
+                if started and not fail_safe and lv >= level:
+                    out[vehicle_class] = t
+                    break
+        return out
+
     def level_sequences(self, policy):
         """Class -> the sequence of levels it went through (starting level included)."""
         sequences = {}

@@ -54,6 +54,10 @@ Z0 = 0.05                    # m, the shipped surfaces' roughness length
 V60, V30, V160 = 60.0 / 3.6, 30.0 / 3.6, 160.0 / 3.6
 R_CURVE, CANT = 2000.0, 0.100   # table 6.1's curve (section 6.2.1, line 2505)
 TABLE61_U0 = (12.0, 14.0, 16.0, 18.0, 20.0)
+_ROOT = Path(__file__).resolve().parents[2]
+SHIPPED = _ROOT / "config" / "surfaces"
+STORM = _ROOT / "data" / "severe_storm"                   # what `make demo` replays
+STORM_SITE = _ROOT / "config" / "sites" / "demo_viaduct.yaml"
 # Table 6.1 (line 2516): P_f, its 98 % bounds, with track irregularity, with turbulence
 TABLE61_PF = (9.41e-7, 1.34e-4, 2.55e-3, 1.86e-2, 5.53e-2)
 TABLE61_IRR = (1.47e-6, 1.80e-4, 3.15e-3, 1.89e-2, 5.61e-2)
@@ -606,6 +610,83 @@ def item_ordering(surfaces, catalogue, cfg, figures, progress, built=None):
                "u0 at the vehicle without stating a height; at one 10-m anemometer the low "
                "classes read as less sensitive.")
     it.why = "  ".join(why)
+    return it
+
+
+def item_storm_order(qs_folder, built, progress):
+    """The order in which the classes rise in ``make demo``'s storm (issue 10, item 5)."""
+    from cw_ros.batch.analyze import analyze
+    from cw_ros.messages import ADVISORY
+    it = Item("storm_order", "The classes rising in the severe storm (`make demo`)",
+              "figure 7.9; text lines 2656, 2773",
+              "No storm is replayed; the order of the classes is that of figure 7.9 (dry, 60 "
+              "km/h, alpha_w = 0): the truck and the car with light trailer are the most "
+              "sensitive; the van is more sensitive than the bus and the car with large "
+              "trailer (line 2656); the car is far the least sensitive (line 2773).")
+    if not STORM.exists():
+        it.lines.append(f"Not computed: {STORM} is not beside the package.")
+        it.summary = ("truck and light trailer first, car last", "not computed",
+                      "not computed")
+        return it
+    whole = built is not None and all(n in built for n in ORDER_CLASSES)
+    sets = [("quasi-static", qs_folder)] + ([("surface", SHIPPED)] if whole else [])
+    results = {}
+    for label, folder in sets:
+        progress(f"  {STORM.name}, {'quasi-static' if label == 'quasi-static' else 'shipped'}"
+                 " surfaces")
+        result = analyze(STORM, STORM_SITE, surfaces_dir=folder, plot=False)
+        start = result.start
+        first = {c: (math.inf if t is None else (t - start) / 60.0)
+                 for c, t in result.first_reached(ADVISORY).items()}
+        order = sorted(first, key=first.get)
+        results[label] = (first, order)
+        text = ", ".join(f"{c} {it.num(f'{label} {c} advised min', first[c])}"
+                         if math.isfinite(first[c]) else f"{c} never" for c in order)
+        results[label] += (text,)
+    it.lines.append(f"`{STORM.parent.name}/{STORM.name}` over the demo viaduct "
+                    f"(`{STORM_SITE.name}`: cars, vans and buses assessed at 100 km/h, the "
+                    "truck and both trailers at 80, dry road), analysed as `crosswind bags "
+                    "analyze` does; the minute of the record at which each class is first "
+                    "advised, once the start-up fail-safe is over, earliest first:")
+    it.lines.append("")
+    it.lines += _md_table(["surfaces", "classes (minute first advised)"],
+                          [[("quasi-static" if label == "quasi-static" else
+                             "shipped (by simulation)"), text]
+                           for label, (_, _, text) in results.items()])
+
+    def checks(first):
+        def before(a, b):
+            return first[a] < first[b]
+        return [
+            ("the truck and the light trailer before the bus, the car with a large trailer "
+             "and the car", all(before(a, b) for a in ("truck", "car_light_trailer")
+                                for b in ("bus", "car_trailer", "car"))),
+            ("the van before the bus and the car with a large trailer",
+             before("van", "bus") and before("van", "car_trailer")),
+            ("the car last (or tied last)", all(first[c] <= first["car"] for c in first)),
+        ]
+    counts = {}
+    it.lines += ["", "The dissertation's statements checked on the order in which the classes "
+                 "rise" + (" (quasi-static / shipped):" if whole else ":"), ""]
+    per_set = [checks(results[label][0]) for label, _ in sets]
+    for k, (text, _) in enumerate(per_set[0]):
+        it.lines.append(f"- {text}: " + " / ".join(
+            f"**{'yes' if c[k][1] else 'no'}**" for c in per_set))
+    for (label, _), c in zip(sets, per_set):
+        counts[label] = it.num(f"{label} storm statements agreeing", int(sum(ok for _, ok in c)))
+    it.summary = ("truck and light trailer first, car last",
+                  f"{counts['quasi-static']} of 3 statements hold; first: "
+                  f"{results['quasi-static'][1][0]}",
+                  f"{counts['surface']} of 3 statements hold; first: {results['surface'][1][0]}"
+                  if whole else "not computed (the shipped surfaces are not all dynamic)")
+    it.why = ("The van rises first with both sets, as it is the most sensitive class of the "
+              "project's own order at alpha_w = 0 (see [the order of the classes](#ordering))."
+              "  The site "
+              "assesses the car and the bus at 100 km/h and the trailers at 80, where figure "
+              "7.9 compares every class at 60 km/h; and the storm's wind turns towards the "
+              "deck's perpendicular as it rises, so each class is raised at the angle of that "
+              "moment, not at alpha_w = 0.  The storm was made strong enough for every class "
+              "to rise with the shipped surfaces (docs/engineer.md, *The severe storm*).")
     return it
 
 
@@ -1263,7 +1344,7 @@ def item_morris(catalogue, cfg, progress):
 
 # ------------------------------------------------------------------------ the report
 def _surfaces(surfaces_dir):
-    shipped = Path(__file__).resolve().parents[2] / "config" / "surfaces"
+    shipped = SHIPPED
     folder = Path(surfaces_dir) if surfaces_dir else shipped
     out, moved = {}, []
     for n in ORDER_CLASSES + ("train",):
@@ -1281,9 +1362,15 @@ def _surfaces(surfaces_dir):
     return out, (folder, moved)
 
 
+def _qs_folder(source):
+    """The folder of the quasi-static road surfaces that ``_surfaces`` read."""
+    folder, moved = source
+    return folder / "quasi_static" if moved else folder
+
+
 def _built_surfaces():
     """The shipped default surfaces built by simulation (issue 10, item 5), by class name."""
-    shipped = Path(__file__).resolve().parents[2] / "config" / "surfaces"
+    shipped = SHIPPED
     out = {}
     for n in ORDER_CLASSES + ("train",):
         path = shipped / f"{n}.npz"
@@ -1331,6 +1418,7 @@ def build_report(quick=False, figures="docs/figures/fidelity", surfaces_dir=None
              ("trailer", lambda: item_trailer(surfaces, catalogue, cfg, progress, built)),
              ("ordering", lambda: item_ordering(surfaces, catalogue, cfg, figures, progress,
                                                 built)),
+             ("storm order", lambda: item_storm_order(_qs_folder(source), built, progress)),
              ("truck angle", lambda: item_truck_angle(catalogue, cfg, figures, progress,
                                                       built)),
              ("mass and height", lambda: item_mass_height(catalogue, cfg, progress)),
