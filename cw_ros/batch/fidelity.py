@@ -14,6 +14,9 @@ project models are set beside the published values wherever affordable:
   log-linear between the bracketing points; or, where only a ranking or an angle dependence is
   asked, the nominal-coefficient critical gust amplitude of ``cw_ros.vehicles.ranking``.
 
+The order in which the classes rise in ``make demo``'s storm (``data/severe_storm``) comes from
+the batch analysis of that bag (``cw_ros.batch.analyze``) with either surface set.
+
 The rail items use the rigid quasi-static curve model (``quasi_static.rail_curve_unloading``)
 as a limit state in standard normal space (``RailQuasiStaticLimitState``), with FORM, line
 sampling and conditional Monte Carlo on it, and the multibody coach's static equilibrium for
@@ -639,10 +642,9 @@ def item_storm_order(qs_folder, built, progress):
         first = {c: (math.inf if t is None else (t - start) / 60.0)
                  for c, t in result.first_reached(ADVISORY).items()}
         order = sorted(first, key=first.get)
-        results[label] = (first, order)
         text = ", ".join(f"{c} {it.num(f'{label} {c} advised min', first[c])}"
                          if math.isfinite(first[c]) else f"{c} never" for c in order)
-        results[label] += (text,)
+        results[label] = (first, order, text)
     it.lines.append(f"`{STORM.parent.name}/{STORM.name}` over the demo viaduct "
                     f"(`{STORM_SITE.name}`: cars, vans and buses assessed at 100 km/h, the "
                     "truck and both trailers at 80, dry road), analysed as `crosswind bags "
@@ -680,10 +682,9 @@ def item_storm_order(qs_folder, built, progress):
                   f"{counts['surface']} of 3 statements hold; first: {results['surface'][1][0]}"
                   if whole else "not computed (the shipped surfaces are not all dynamic)")
     it.why = ("The van rises first with both sets, as it is the most sensitive class of the "
-              "project's own order at alpha_w = 0 (see [the order of the classes](#ordering))."
-              "  The site "
-              "assesses the car and the bus at 100 km/h and the trailers at 80, where figure "
-              "7.9 compares every class at 60 km/h; and the storm's wind turns towards the "
+              "project's own order at alpha_w = 0 (see [the order of the classes](#ordering)).  "
+              "The site assesses the car and the bus at 100 km/h and the trailers at 80, where "
+              "figure 7.9 compares every class at 60 km/h; and the storm's wind turns towards the "
               "deck's perpendicular as it rises, so each class is raised at the angle of that "
               "moment, not at alpha_w = 0.  The storm was made strong enough for every class "
               "to rise with the shipped surfaces (docs/engineer.md, *The severe storm*).")
