@@ -136,13 +136,9 @@ class AnalysisResult:
         policy = self.policies[0] if policy is None else policy
         out = {}
         for vehicle_class, states in self.states[policy].items():
-            started = False
-            out[vehicle_class] = None
-            for t, lv, fail_safe in states:
-                started = started or not fail_safe
-                if started and not fail_safe and lv >= level:
-                    out[vehicle_class] = t
-                    break
+            # a fail-safe raise (start-up or outage) is not the wind's
+            out[vehicle_class] = next((t for t, lv, fail_safe in states
+                                       if not fail_safe and lv >= level), None)
         return out
 
     def level_sequences(self, policy):
