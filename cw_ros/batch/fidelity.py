@@ -632,11 +632,12 @@ def item_storm_order(qs_folder, built, progress):
                       "not computed")
         return it
     whole = built is not None and all(n in built for n in ORDER_CLASSES)
-    sets = [("quasi-static", qs_folder)] + ([("surface", SHIPPED)] if whole else [])
+    # (label of its numbers, name in the table, surface folder)
+    sets = [("quasi-static", "quasi-static", qs_folder)] + (
+        [("surface", "shipped (by simulation)", SHIPPED)] if whole else [])
     results = {}
-    for label, folder in sets:
-        progress(f"  {STORM.name}, {'quasi-static' if label == 'quasi-static' else 'shipped'}"
-                 " surfaces")
+    for label, name, folder in sets:
+        progress(f"  {STORM.name}, {name} surfaces")
         result = analyze(STORM, STORM_SITE, surfaces_dir=folder, plot=False)
         start = result.start
         first = {c: (math.inf if t is None else (t - start) / 60.0)
@@ -652,9 +653,7 @@ def item_storm_order(qs_folder, built, progress):
                     "advised, once the start-up fail-safe is over, earliest first:")
     it.lines.append("")
     it.lines += _md_table(["surfaces", "classes (minute first advised)"],
-                          [[("quasi-static" if label == "quasi-static" else
-                             "shipped (by simulation)"), text]
-                           for label, (_, _, text) in results.items()])
+                          [[name, results[label][2]] for label, name, _ in sets])
 
     def checks(first):
         def before(a, b):
@@ -670,11 +669,11 @@ def item_storm_order(qs_folder, built, progress):
     counts = {}
     it.lines += ["", "The dissertation's statements checked on the order in which the classes "
                  "rise" + (" (quasi-static / shipped):" if whole else ":"), ""]
-    per_set = [checks(results[label][0]) for label, _ in sets]
+    per_set = [checks(results[label][0]) for label, _, _ in sets]
     for k, (text, _) in enumerate(per_set[0]):
         it.lines.append(f"- {text}: " + " / ".join(
             f"**{'yes' if c[k][1] else 'no'}**" for c in per_set))
-    for (label, _), c in zip(sets, per_set):
+    for (label, _, _), c in zip(sets, per_set):
         counts[label] = it.num(f"{label} storm statements agreeing", int(sum(ok for _, ok in c)))
     it.summary = ("truck and light trailer first, car last",
                   f"{counts['quasi-static']} of 3 statements hold; first: "
