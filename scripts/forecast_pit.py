@@ -1,7 +1,8 @@
 """PIT histograms and backtest of the level forecast, for the shipped model and its variants.
 
-``python scripts/forecast_pit.py OUT_DIR [--variant NAME] BAG [BAG ...]``: analyses each bag
-with the demo viaduct site (risk policy), makes the forecasts ``warning_forecast`` would make,
+``python scripts/forecast_pit.py OUT_DIR [--variant NAME] [--site SITE] [--period S] BAG ...``:
+analyses each bag with the site (default the demo viaduct; risk policy), makes the forecasts
+``warning_forecast`` would make (a forecast every ``--period`` s, default the node's),
 and prints (and writes to ``OUT_DIR/pit_<variant>.txt``) the PIT histograms of the forecast
 margin at each horizon (:func:`cw_ros.batch.forecast.pit`) and the pooled backtest
 (:func:`cw_ros.batch.forecast.backtest`); ``OUT_DIR/reliability_<variant>.png`` is the
@@ -76,15 +77,20 @@ def main(argv=None):
     parser.add_argument("out")
     parser.add_argument("bags", nargs="+")
     parser.add_argument("--variant", choices=sorted(VARIANTS), default="shipped")
+    parser.add_argument("--site", default=str(SITE), help="site YAML (default the demo viaduct)")
+    parser.add_argument("--period", type=float, default=None,
+                        help="a forecast every S seconds (default the node's)")
     args = parser.parse_args(argv)
     changes, options = VARIANTS[args.variant]
     if options:
         fit = model.ARModel.fit.__func__
         model.ARModel.fit = classmethod(lambda cls, y, o, m: fit(cls, y, o, m, **options))
     settings = dataclasses.replace(model.ForecastSettings(), **changes)
+    if args.period is not None:
+        settings = dataclasses.replace(settings, period=args.period)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    site = load_site(SITE)
+    site = load_site(args.site)
     surfaces = load_site_surfaces(site, missing_ok=True)
     records, values = [], {}
     for bag in args.bags:

@@ -505,6 +505,14 @@ def test_backtest_command_writes_the_report_and_the_diagram(tmp_path, capsys):
     assert "BSS pers" in printed and "reliability diagram" in printed
     assert (out / "reliability.png").stat().st_size > 10_000
     assert (out / "backtest.txt").read_text().startswith(" horizon")
+    # --period: a forecast every 120 s, half as many as the node's every 60 s
+    every_60 = int(printed.split(" forecasts over")[0].split()[-1])
+    assert main(["bags", "backtest", str(bag), "--site", str(SITE), "--out", str(out),
+                 "--paths", "100", "--period", "120", "--model", "damped_trend"]) == 0
+    every_120 = int(capsys.readouterr().out.split(" forecasts over")[0].split()[-1])
+    assert abs(every_120 - every_60 / 2) <= 1, (every_60, every_120)
+    with pytest.raises(SystemExit):
+        main(["bags", "backtest", str(bag), "--site", str(SITE), "--model", "persistence"])
 
 
 def test_window_exit_fit_equals_the_plain_recursion():

@@ -146,20 +146,30 @@ def synthesize(scenario):
         if z <= scenario.roughness_length:
             raise ValueError(f"anemometers.{anemometer.id}.height: {z} m must exceed the "
                              f"roughness length {scenario.roughness_length} m")
-        length = float(along_wind_length_scale(z, scenario.roughness_length))
         u0, direction0 = fixed_site_history(
             t_rel, (anemometer.x, anemometer.y), centre_start, velocity, z=z,
             z0=scenario.roughness_length, storm=scenario.storm)
-        sigma = turbulence_std(u0, z, scenario.roughness_length)
-        u_turb = nonar(u0, dt, sigma, length, rng)
-        v_turb = nonar(u0, dt, SIGMA_V_OVER_SIGMA_U * sigma, length, rng, component="v")
-        along = u0 + u_turb
-        speed = np.hypot(along, v_turb)
-        # the lateral gust turns the wind: FROM direction rotates by atan2(v', u0 + u')
-        direction = np.mod(direction0 + np.arctan2(v_turb, along), 2.0 * np.pi)
+        speed, direction = turbulent_wind(u0, direction0, dt, z, scenario.roughness_length, rng)
         t = scenario.start_time + t_rel
         records[anemometer.id] = _inject_faults(t, speed, direction, scenario, rng)
     return records
+
+
+def turbulent_wind(u0, direction0, dt, z, z0, rng):
+    """Speed and FROM direction (rad) of a sensor in a mean wind ``u0(t)`` from ``direction0(t)``.
+
+    The module's turbulence: NONAR (eq. 2.50-2.55) along and across the mean wind, ``sigma_u``
+    of eq. 2.76 following ``u0``, ``sigma_v = SIGMA_V_OVER_SIGMA_U sigma_u``, the integral
+    length of eq. 3.41 at height ``z`` over roughness ``z0``; ``u0`` sampled every ``dt`` s.
+    Draws the along-wind, then the lateral component from ``rng``.
+    """
+    length = float(along_wind_length_scale(z, z0))
+    sigma = turbulence_std(u0, z, z0)
+    u_turb = nonar(u0, dt, sigma, length, rng)
+    v_turb = nonar(u0, dt, SIGMA_V_OVER_SIGMA_U * sigma, length, rng, component="v")
+    along = u0 + u_turb
+    # the lateral gust turns the wind: FROM direction rotates by atan2(v', u0 + u')
+    return np.hypot(along, v_turb), np.mod(direction0 + np.arctan2(v_turb, along), 2.0 * np.pi)
 
 
 def _unit_towards(bearing_deg):

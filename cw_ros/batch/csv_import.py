@@ -112,7 +112,7 @@ def read_csv_record(path, *, time_column, speed_column=None, time_format="iso", 
                     direction_unit="deg", gust_column=None, gust_unit=None,
                     anemometer_id="anemometer", delimiter=",", missing=DEFAULT_MISSING,
                     skip_rows=0, header=True, encoding="utf-8-sig", u_column=None,
-                    v_column=None):
+                    v_column=None, id_column=None):
     """Read a wind record from a delimited text file.
 
     Parameters
@@ -146,6 +146,10 @@ def read_csv_record(path, *, time_column, speed_column=None, time_format="iso", 
         ``'deg'`` or ``'rad'``.
     anemometer_id : str
         Id of the anemometer the file holds (the frame id of the bag's messages).
+    id_column : str or int, optional
+        A column naming the anemometer of each row (a SCADA export in long format, one row
+        per turbine and interval): each id gets its own record, in the order of first
+        appearance, and ``anemometer_id`` is not used.  A row without an id is skipped.
     delimiter : str
         Field separator: one character, ``'tab'``, or ``'whitespace'`` (runs of blanks).
     missing : iterable of str
@@ -196,7 +200,7 @@ def read_csv_record(path, *, time_column, speed_column=None, time_format="iso", 
         missing = (missing,)
     is_missing = _missing_test(missing)
 
-    t, speed, direction, gust, lines = [], [], [], [], []
+    ids, t, speed, direction, gust, lines = [], [], [], [], [], []
     skipped = []
     rows = 0
     # undecodable bytes become U+FFFD: the row is then reported, not fatal
@@ -219,7 +223,7 @@ def read_csv_record(path, *, time_column, speed_column=None, time_format="iso", 
                                ("u_column", u_column), ("v_column", v_column),
                                ("date_column", date_column),
                                ("direction_column", direction_column),
-                               ("gust_column", gust_column)):
+                               ("gust_column", gust_column), ("id_column", id_column)):
             if column is not None:
                 columns[option] = _column_index(option, column, names)
         for line_number, fields in reader:
@@ -232,6 +236,11 @@ def read_csv_record(path, *, time_column, speed_column=None, time_format="iso", 
                          for option, index in columns.items()}
                 if is_missing(cells["time_column"]):
                     raise _BadRow("time missing")
+                row_id = anemometer_id
+                if "id_column" in cells:
+                    row_id = cells["id_column"].strip()
+                    if is_missing(row_id):
+                        raise _BadRow("anemometer id missing")
                 stamp_text = cells["time_column"].strip()
                 if "date_column" in cells:
                     if is_missing(cells["date_column"]):
@@ -265,14 +274,21 @@ def read_csv_record(path, *, time_column, speed_column=None, time_format="iso", 
             except _BadRow as exc:
                 skipped.append((line, str(exc)))
                 continue
+            ids.append(row_id)
             t.append(stamp)
             speed.append(u)
             direction.append(d)
             gust.append(g)
             lines.append(line)
-    arrays = _in_time_order(np.array(t, dtype=float), speed, direction, gust, lines, skipped)
+    ids = np.array(ids, dtype=object)
+    columns = [np.asarray(c, dtype=float) for c in (t, speed, direction, gust)]
+    columns.append(np.asarray(lines, dtype=np.int64))
+    records = {}
+    for row_id in dict.fromkeys(ids.tolist()) or (anemometer_id,):
+        mine = ids == row_id
+        records[row_id] = _in_time_order(*(c[mine] for c in columns), skipped)
     skipped.sort()
-    return CsvRecord(records={anemometer_id: arrays}, rows=rows, skipped=tuple(skipped))
+    return CsvRecord(records=records, rows=rows, skipped=tuple(skipped))
 
 
 def find_dataset(name):

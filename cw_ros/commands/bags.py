@@ -128,7 +128,8 @@ def register(subparsers):
     importer.add_argument("--dataset", default=None,
                           help="a shipped record by name (its file and options), or 'list'")
     importer.add_argument("--topic", default=None,
-                          help="topic of the samples (default /wind/<anemometer id>)")
+                          help="topic of the samples (default /wind/<anemometer id>); with "
+                               "--id-column a template with {id}")
     importer.add_argument("--time-column", help="header name or 0-based index")
     importer.add_argument("--time-format", default=None,
                           help="iso (default), epoch (seconds), or a strptime format")
@@ -144,6 +145,25 @@ def register(subparsers):
     importer.add_argument("--gust-unit", default=None, choices=("m/s", "km/h", "knots", "mph"),
                           help="default: the speed unit")
     importer.add_argument("--anemometer-id", default=None)
+    importer.add_argument("--id-column", default=None,
+                          help="column naming each row's anemometer (long-format SCADA "
+                               "export): one record per id")
+    averages = importer.add_argument_group(
+        "archive of averages", "each row is the mean over --averages seconds (a 10-min "
+        "archive): the bag gets samples at --sample-rate whose means over the archived "
+        "intervals are the archive's, with seeded model turbulence (eq. 2.76) on top "
+        "(cw_ros.bags.averages)")
+    averages.add_argument("--averages", type=float, default=None, metavar="S",
+                          help="averaging interval of each row, s (e.g. 600)")
+    averages.add_argument("--average-stamp", default="end", choices=("start", "end"),
+                          help="a row's stamp is its interval's start or end (default end)")
+    averages.add_argument("--sample-rate", type=float, default=1.0,
+                          help="samples per second of the bag (default 1)")
+    averages.add_argument("--height", type=float, default=10.0,
+                          help="sensor height for the turbulence model, m (default 10)")
+    averages.add_argument("--roughness", type=float, default=0.05,
+                          help="roughness length z0 of the terrain, m (default 0.05)")
+    averages.add_argument("--seed", type=int, default=0, help="seed of the turbulence")
     importer.add_argument("--delimiter", default=None, help="',' (default), 'tab', 'whitespace'")
     importer.add_argument("--missing", action="append", default=None,
                           help="marker of a missing value (repeatable), e.g. -9999")
@@ -384,7 +404,7 @@ def recorded_timeline(args):
 
 _CSV_OPTIONS = ("time_column", "time_format", "date_column", "utc_offset", "speed_column",
                 "speed_unit", "direction_column", "direction_unit", "gust_column", "gust_unit",
-                "anemometer_id", "delimiter", "missing", "skip_rows", "encoding")
+                "anemometer_id", "delimiter", "missing", "skip_rows", "encoding", "id_column")
 
 
 def import_csv(args):
@@ -414,10 +434,19 @@ def import_csv(args):
     if args.no_header:
         options["header"] = False
     record = read_csv_record(path, **options)
-    topic = args.topic or f"/wind/{next(iter(record.records))}"
-    count = write_bag(args.out, record.records, {k: topic for k in record.records},
-                      overwrite=args.overwrite)
-    print(f"{path}: {record.rows} rows, {count} samples written to {args.out} on {topic}"
+    records = record.records
+    if args.averages is not None:
+        from cw_ros.bags.averages import resample_averages
+        records = resample_averages(records, args.averages, args.sample_rate, args.height,
+                                    args.roughness, args.seed, stamp=args.average_stamp)
+    template = args.topic or "/wind/{id}"
+    if "{id}" not in template and len(records) > 1:
+        raise ValueError(f"--topic: {template!r} must contain {{id}} for {len(records)} "
+                         "anemometers")
+    topics = {k: template.replace("{id}", k) for k in records}
+    count = write_bag(args.out, records, topics, overwrite=args.overwrite)
+    print(f"{path}: {record.rows} rows, {count} samples written to {args.out} on "
+          f"{', '.join(topics.values())}"
           + (f", {len(record.skipped)} rows skipped" if record.skipped else ""))
     for line, reason in list(record.skipped)[:10]:
         print(f"  line {line}: {reason}")

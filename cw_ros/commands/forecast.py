@@ -10,7 +10,7 @@ diagram (``reliability.png``), the lead time of each rise and the lifting time e
 
 import pathlib
 
-from cw_ros.warning.forecast import ForecastSettings
+from cw_ros.warning.forecast import MODELS, ForecastSettings
 
 
 def add_backtest_parser(sub):
@@ -25,6 +25,11 @@ def add_backtest_parser(sub):
     p.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo paths")
     p.add_argument("--paths", type=int, default=ForecastSettings.n_paths,
                    help="Monte Carlo paths per forecast")
+    p.add_argument("--period", type=float, default=ForecastSettings.period, metavar="S",
+                   help="a forecast every S seconds (default the node's, 60; a multiple of "
+                        "60): longer makes a long record cheaper to score")
+    p.add_argument("--model", default=ForecastSettings.model, choices=MODELS,
+                   help="the forecast's time-series model (default the node's, structural)")
     p.set_defaults(func=run_backtest_command)
 
 
@@ -34,7 +39,8 @@ def run_backtest_command(args):
 
     first = args.bag[0]
     out = args.out or first.with_name(first.name.removesuffix(".mcap") + "-backtest")
-    settings = ForecastSettings(seed=args.seed, n_paths=args.paths)
+    settings = ForecastSettings(seed=args.seed, n_paths=args.paths, period=args.period,
+                                model=args.model)
     scores, records = run_backtest(args.bag, args.site, out, policy=args.policy,
                                    settings=settings)
     print(f"{sum(len(f) for f, _ in records)} forecasts over {len(records)} record(s)")
