@@ -129,6 +129,15 @@ def test_the_seed_makes_the_record():
     assert not np.array_equal(a["mast"][1], c["mast"][1])
 
 
+def test_rows_closer_than_the_period_are_an_error_naming_them():
+    t, means, d, g = archive([10.0, 11.0, 12.0])["mast"]
+    t = T0 + np.array([0.0, 300.0, 900.0])                  # a 5-min archive read as 10-min
+    with pytest.raises(ValueError, match=r"period: 600 s, but mast's rows at 1420000000 and "
+                                         r"1420000300 s are 300 s apart"):
+        resample_averages({"mast": (t, means, d, g)}, 600.0, 1.0, 10.0, 0.05, seed=0,
+                          stamp="start")
+
+
 @pytest.mark.parametrize("change, named", [
     ({"period": 0.0}, "period"), ({"period": math.nan}, "period"),
     ({"sample_rate": -1.0}, "sample_rate"), ({"sample_rate": 0.001}, "sample_rate"),
@@ -175,10 +184,11 @@ def read_excerpt(path):
     return rows
 
 
-def test_the_excerpt_holds_four_storms_of_two_turbines_complete():
+def test_the_excerpt_holds_eight_storms_of_two_turbines_complete():
     files = sorted(HAUTE_BORNE.glob("storm_*.csv"))
-    assert [f.stem for f in files] == ["storm_2015-01-03", "storm_2015-02-06",
-                                       "storm_2015-03-31", "storm_2015-09-13"]
+    assert [f.stem[6:] for f in files] == [
+        "2014-10-21", "2014-12-27", "2015-01-03", "2015-02-06", "2015-03-02", "2015-03-31",
+        "2015-09-13", "2015-09-16"]
     for f in files:
         rows = read_excerpt(f)
         assert sorted(rows) == ["R80711", "R80790"]

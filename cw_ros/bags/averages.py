@@ -15,7 +15,10 @@ builds them in two steps:
    angle (consecutive means joined the short way round).
 2. **The turbulence** on top is the synthetic storms' (:func:`cw_ros.bags.synth.turbulent_wind`:
    NONAR, eq. 2.50-2.55, von Karman correlation, ``sigma_u`` of eq. 2.76 over the given
-   roughness, ``sigma_v = 0.75 sigma_u``), seeded.
+   roughness, ``sigma_v = 0.75 sigma_u``), seeded.  The samples' mean over an interval is
+   then the archive's up to the turbulence's own 10-min scatter (a few tenths of a m/s) and
+   the small excess of a turbulent vector's speed over its mean (about
+   ``sigma_v^2 / (2 u0)``, under 0.1 m/s in a storm).
 
 Assumptions and validity: the archive's means are of the speed the sensor reads (not of the
 vector); the within-interval shape of the mean is the smooth interpolant's, not the weather's;
@@ -109,6 +112,12 @@ def resample_averages(records, period, sample_rate, height, roughness_length, se
     out = {}
     for anemometer_id, (t, speed, direction, _) in records.items():
         starts = np.asarray(t, dtype=float) - (period if stamp == "end" else 0.0)
+        close = np.flatnonzero(np.diff(starts) < period * (1.0 - 1e-6))
+        if close.size:       # intervals would overlap: the archive is not of this period
+            i = int(close[0])
+            raise ValueError(f"period: {period:g} s, but {anemometer_id}'s rows at "
+                             f"{t[i]:.0f} and {t[i + 1]:.0f} s are "
+                             f"{t[i + 1] - t[i]:g} s apart")
         pieces = []
         for run in runs(starts, period):
             edges = np.append(starts[run], starts[run[-1]] + period)
