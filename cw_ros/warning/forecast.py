@@ -52,6 +52,13 @@ offline):
   passing on a straight track.  ``window_exit=True`` (off by default) adds to the damped
   trends the rolling mean's window (:class:`DampedTrend`).
 
+  ``model="bootstrap"`` replaces the two damped trends by the anemometers' own changes of
+  ``ln u0`` and of the direction over the last ``history``, resampled in blocks of about an
+  hour, one block sequence per path for every anemometer
+  (:mod:`cw_ros.warning.history_bootstrap`): no parameter is fitted, the spread at each
+  horizon is the history's, and the joint behaviour of the anemometers and of speed and
+  direction is the history's; it cannot produce a larger change than the history had.
+
   ``model="damped_trend"`` is one damped trend of the margin itself, ``model="arima"`` the
   first model, ARIMA(p, 1, 0) of the margin (``dz_t = sum_i a_i dz_{t-i} + e_t``, least
   squares, coefficients and scale from their posterior under the flat prior ``p(a, s^2) ~ 1 /
@@ -97,6 +104,7 @@ import numpy as np
 from scipy import stats
 
 from cw_ros.messages import CLOSED, NONE
+from cw_ros.warning.history_bootstrap import MEAN_BLOCK, block_indices, bootstrap_paths
 from cw_ros.warning.policies import Inputs, fold_angle, make_policy
 from cw_ros.wind.passage import StormPassage
 from cw_ros.wind.statistics import QUALITY_STALE, wind_angle
@@ -125,7 +133,7 @@ CALIBRATION_EPS = 1e-3
 #: must not run away; a factor of 100 either way is far beyond any level change.
 MARGIN_MIN, MARGIN_MAX = -math.log(100.0), math.log(100.0)
 #: The time-series models of the margin (ForecastSettings.model).
-MODELS = ("structural", "passage", "damped_trend", "arima")
+MODELS = ("structural", "passage", "bootstrap", "damped_trend", "arima")
 #: Spacing of the directions at which the structural model evaluates the policy's reach
 #: (linear interpolation of ln u_reach between them): 5 degrees, a third of the shipped
 #: surfaces' 15-degree wind-angle step (between which they interpolate themselves).
@@ -140,9 +148,10 @@ class ForecastSettings:
 
     ``period``: a forecast every 60 s (signs and operators need minutes, not seconds).
     ``step``: 60 s grid of the 10-min mean (ten grid points per averaging window: the mean's
-    own correlation is resolved).  ``model``: ``damped_trend`` (:class:`DampedTrend`, the
-    shipped model) or ``arima`` (:class:`ARModel`, ARIMA(``order``, 1, 0), the first model,
-    kept for comparison).  ``order``: AR order 2 of the differences of the ``arima`` model
+    own correlation is resolved).  ``model``: one of ``MODELS`` (module docstring; the
+    default ``structural``: damped trends, :class:`DampedTrend`, of ``ln u0`` and of the
+    direction; ``arima``, :class:`ARModel`, ARIMA(``order``, 1, 0), is the first model, kept
+    for comparison).  ``order``: AR order 2 of the differences of the ``arima`` model
     (momentum and its damping; estimate).  ``history``: 3 h sliding fit window (three times
     the longest horizon).  ``min_points``: 30 rows (15 per coefficient of the ``arima``
     model; 10 per smoothing parameter of the damped trend) before any forecast.
@@ -658,6 +667,10 @@ class WarningForecaster:
         elif st.model == "passage":
             name = ("a storm passage fitted to ln u0 and the direction (section 6.1.3 "
                     "geometry), the policy's reach at each path's direction")
+        elif st.model == "bootstrap":
+            name = (f"stationary block bootstrap (mean block {MEAN_BLOCK:g} s) of the history's "
+                    "changes of ln u0 and of the direction, the policy's reach at each path's "
+                    "direction")
         else:
             name = ("damped trends ETS(A,Ad,N) of ln u0 and of the direction, the policy's "
                     "reach at each path's direction")
@@ -683,6 +696,9 @@ class WarningForecaster:
         # (0, 1): the chi-square quantile of exactly 0 would be 0
         uniforms = rng.uniform(1e-12, 1.0, (st.n_paths, 2))
         own = rng.standard_normal((len(self.site.anemometers), st.n_paths, steps))
+        if st.model == "bootstrap":       # where each path's blocks start, and when
+            return _Draws(common, own, coefficient_normals, uniforms, None, None, None,
+                          block_uniforms=rng.random((st.n_paths, steps, 2)))
         if st.model not in ("structural", "passage"):
             return _Draws(common, own, coefficient_normals, uniforms, None, None, None)
         # the direction's innovations and parameter draws (structural model only)
@@ -726,7 +742,7 @@ class WarningForecaster:
         between classes and targets (the structural model's speed and direction paths and the
         reach at each direction).
         """
-        if self.settings.model not in ("structural", "passage"):
+        if self.settings.model not in ("structural", "passage", "bootstrap"):
             fits = self._fits([a for a, _ in valid], c, target, k_now, counts)
             return fits, self._simulate(fits, draws, counts)
         if "paths" not in cache:
@@ -759,6 +775,18 @@ class WarningForecaster:
             ok = np.isfinite(d)
             d[ok] = np.unwrap(d[ok])
             m = self._window_steps(a.id)
+            if st.model == "bootstrap":
+                enough = math.isfinite(u[-1]) and np.isfinite(u).sum() > st.min_points
+                if not enough:
+                    counts["short"] += 1
+                    fits[a.id] = None
+                    continue
+                counts["fits"] += 1
+                fits[a.id] = "bootstrap"
+                speed[a.id] = u
+                if math.isfinite(d[-1]):
+                    direction[a.id] = d
+                continue
             if st.model == "passage":
                 window = float(self._latest[a.id].window)
                 x = st.step * np.arange(-n, 1, dtype=float)
@@ -780,6 +808,20 @@ class WarningForecaster:
                 direction[a.id] = md
         if st.model == "passage":
             return fits, self._simulate_passages(speed, draws, counts)
+        if st.model == "bootstrap":
+            # one block sequence for every anemometer, speed and direction (the history's
+            # joint changes); the histories share the grid, so one index serves them all
+            # (from where every anemometer has data: a record's empty start is no history)
+            if not speed:
+                return fits, {}
+            first = max(int(np.flatnonzero(np.isfinite(u))[0]) for u in speed.values())
+            index = block_indices(n - first, draws.block_uniforms.shape[1],
+                                  MEAN_BLOCK / st.step, draws.block_uniforms)
+            return fits, {key: (np.clip(bootstrap_paths(u[first:], index), MARGIN_MIN,
+                                        MARGIN_MAX),
+                                bootstrap_paths(direction[key][first:], index)
+                                if key in direction else None)
+                          for key, u in speed.items()}
         u_paths = self._simulate_models(speed, draws.common, draws.own, draws.uniforms, counts)
         d_paths = self._simulate_models(direction, draws.direction_common, draws.direction_own,
                                         draws.direction_uniforms, {"rho": []}, bounds=False)
@@ -1007,6 +1049,7 @@ class _Draws:
     direction_own: np.ndarray
     direction_uniforms: np.ndarray
     passage_normals: np.ndarray = None     # (paths, 3): the passage model's linear parameters
+    block_uniforms: np.ndarray = None      # (paths, steps, 2): the bootstrap's blocks
 
 
 def innovation_correlation(residuals, min_points):
