@@ -290,12 +290,14 @@ def test_wilson_interval_equals_scipy(k, n):
     assert wilson(k, n) == pytest.approx((ci.low, ci.high), abs=1e-6)
 
 
-@pytest.mark.parametrize("model", ["arima", "damped_trend", "structural", "bootstrap"])
+@pytest.mark.parametrize("model", ["arima", "damped_trend", "structural", "bootstrap",
+                                   "trend_bootstrap"])
 def test_pit_of_a_correctly_specified_model_is_flat(model):
     """The PIT diagnostic on a series that is what the model assumes (ln u0 an ARIMA(2,1,0)
     or an ETS(A,Ad,N) with parameters on the grid -- for the structural model too, whose
-    direction here is constant --, for the bootstrap a random walk, whose independent changes
-    any block of the history represents; the wyoming scheme's fixed reach): the
+    direction here is constant --, for the bootstraps a random walk, whose independent changes
+    any block of the history represents and whose damped trend has no slope to carry on; the
+    wyoming scheme's fixed reach): the
     fraction of PIT values in each fifth of [0, 1] is 0.2 (reference: the PIT of a correct
     predictive distribution is uniform, Dawid 1984), here within +-0.1 (about 300 forecasts
     at each horizon, neighbours correlated where their horizons overlap)."""
@@ -312,7 +314,7 @@ def test_pit_of_a_correctly_specified_model_is_flat(model):
             d = 0.5 * dy[-1] + 0.2 * dy[-2] + 0.004 * rng.standard_normal()
             dy.append(d)
             y += d
-        elif model == "bootstrap":
+        elif model in ("bootstrap", "trend_bootstrap"):
             y += 0.004 * rng.standard_normal()
         else:            # alpha 0.5, beta 0.05, phi 0.9, s 0.004
             e = 0.004 * rng.standard_normal()

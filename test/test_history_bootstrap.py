@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from cw_ros.warning.history_bootstrap import block_indices, bootstrap_paths
+from cw_ros.warning.history_bootstrap import (block_indices, bootstrap_deviations,
+                                              bootstrap_paths)
 
 
 def test_blocks_are_runs_of_consecutive_changes_of_geometric_length():
@@ -54,6 +55,18 @@ def test_paths_add_the_history_changes_to_the_present_value():
     changes = np.diff(bootstrap_paths(gappy, index), axis=1, prepend=4.0)
     expected = np.where((index == 4) | (index == 5), 0.0, 0.1)
     assert np.allclose(changes, expected)
+
+
+def test_deviations_take_the_history_average_trend_out():
+    index = block_indices(20, 15, 5.0, np.random.default_rng(4).random((40, 15, 2)))
+    trend = 2.0 + 0.1 * np.arange(21)                 # all trend: no deviation
+    assert np.allclose(bootstrap_deviations(trend, index), 0.0)
+    zigzag = trend + 0.05 * (-1.0) ** np.arange(21)   # changes 0.1 -+ 0.1: deviations -+ 0.1
+    changes = np.diff(bootstrap_deviations(zigzag, index), axis=1, prepend=0.0)
+    assert np.allclose(changes, np.where(index % 2 == 0, -0.1, 0.1))
+    gappy = trend.copy()
+    gappy[5] = math.nan                               # unknown changes count as 0 deviation
+    assert np.allclose(bootstrap_deviations(gappy, index), 0.0)
 
 
 def test_bad_arguments_are_errors_naming_them():

@@ -61,7 +61,8 @@ class WarningForecastNode(Node):
             "step": declare(self, "step", d.step, "Grid step of the 10-min mean, s.",
                             low=1.0, high=3600.0),
             "model": declare(self, "model", d.model, "Time-series model: structural, "
-                             "passage, bootstrap, damped_trend or arima."),
+                             "passage, bootstrap, trend_bootstrap, damped_trend or "
+                             "arima."),
             "order": declare(self, "order", d.order, "AR order of the differences (model "
                              "arima).", low=1, high=20),
             "history": declare(self, "history", d.history, "Sliding fit window, s.",

@@ -58,6 +58,9 @@ offline):
   (:mod:`cw_ros.warning.history_bootstrap`): no parameter is fitted, the spread at each
   horizon is the history's, and the joint behaviour of the anemometers and of speed and
   direction is the history's; it cannot produce a larger change than the history had.
+  ``model="trend_bootstrap"`` keeps the structural model's damped trends for the mean path
+  (each path's smoothing parameters drawn from their posterior, no innovations) and takes the
+  spread about it from the history's changes less their mean, bootstrapped in the same way.
 
   ``model="damped_trend"`` is one damped trend of the margin itself, ``model="arima"`` the
   first model, ARIMA(p, 1, 0) of the margin (``dz_t = sum_i a_i dz_{t-i} + e_t``, least
@@ -104,7 +107,8 @@ import numpy as np
 from scipy import stats
 
 from cw_ros.messages import CLOSED, NONE
-from cw_ros.warning.history_bootstrap import MEAN_BLOCK, block_indices, bootstrap_paths
+from cw_ros.warning.history_bootstrap import (MEAN_BLOCK, block_indices, bootstrap_deviations,
+                                              bootstrap_paths)
 from cw_ros.warning.policies import Inputs, fold_angle, make_policy
 from cw_ros.wind.passage import StormPassage
 from cw_ros.wind.statistics import QUALITY_STALE, wind_angle
@@ -133,7 +137,7 @@ CALIBRATION_EPS = 1e-3
 #: must not run away; a factor of 100 either way is far beyond any level change.
 MARGIN_MIN, MARGIN_MAX = -math.log(100.0), math.log(100.0)
 #: The time-series models of the margin (ForecastSettings.model).
-MODELS = ("structural", "passage", "bootstrap", "damped_trend", "arima")
+MODELS = ("structural", "passage", "bootstrap", "trend_bootstrap", "damped_trend", "arima")
 #: Spacing of the directions at which the structural model evaluates the policy's reach
 #: (linear interpolation of ln u_reach between them): 5 degrees, a third of the shipped
 #: surfaces' 15-degree wind-angle step (between which they interpolate themselves).
@@ -667,6 +671,11 @@ class WarningForecaster:
         elif st.model == "passage":
             name = ("a storm passage fitted to ln u0 and the direction (section 6.1.3 "
                     "geometry), the policy's reach at each path's direction")
+        elif st.model == "trend_bootstrap":
+            name = ("damped trends ETS(A,Ad,N) of ln u0 and of the direction without "
+                    f"innovations plus a stationary block bootstrap (mean block {MEAN_BLOCK:g} "
+                    "s) of the history's detrended changes, the policy's reach at each path's "
+                    "direction")
         elif st.model == "bootstrap":
             name = (f"stationary block bootstrap (mean block {MEAN_BLOCK:g} s) of the history's "
                     "changes of ln u0 and of the direction, the policy's reach at each path's "
@@ -699,7 +708,7 @@ class WarningForecaster:
         if st.model == "bootstrap":       # where each path's blocks start, and when
             return _Draws(common, own, coefficient_normals, uniforms, None, None, None,
                           block_uniforms=rng.random((st.n_paths, steps, 2)))
-        if st.model not in ("structural", "passage"):
+        if st.model not in ("structural", "passage", "trend_bootstrap"):
             return _Draws(common, own, coefficient_normals, uniforms, None, None, None)
         # the direction's innovations and parameter draws (structural model only)
         out = _Draws(common, own, coefficient_normals, uniforms,
@@ -709,6 +718,8 @@ class WarningForecaster:
         if st.model == "passage":        # the passage's linear parameters (a, c, theta_0)
             out = dataclasses.replace(out, passage_normals=rng.standard_normal((st.n_paths,
                                                                                 3)))
+        if st.model == "trend_bootstrap":     # the blocks of the spread about the trend
+            out = dataclasses.replace(out, block_uniforms=rng.random((st.n_paths, steps, 2)))
         return out
 
     def margin_paths(self, anemometer_id, vehicle_class, target, now, steps=None):
@@ -742,7 +753,7 @@ class WarningForecaster:
         between classes and targets (the structural model's speed and direction paths and the
         reach at each direction).
         """
-        if self.settings.model not in ("structural", "passage", "bootstrap"):
+        if self.settings.model not in ("structural", "passage", "bootstrap", "trend_bootstrap"):
             fits = self._fits([a for a, _ in valid], c, target, k_now, counts)
             return fits, self._simulate(fits, draws, counts)
         if "paths" not in cache:
@@ -822,10 +833,50 @@ class WarningForecaster:
                                 bootstrap_paths(direction[key][first:], index)
                                 if key in direction else None)
                           for key, u in speed.items()}
+        if st.model == "trend_bootstrap":
+            return fits, self._trend_bootstrap(speed, direction, k_now, draws)
         u_paths = self._simulate_models(speed, draws.common, draws.own, draws.uniforms, counts)
         d_paths = self._simulate_models(direction, draws.direction_common, draws.direction_own,
                                         draws.direction_uniforms, {"rho": []}, bounds=False)
         return fits, {key: (u_paths[key], d_paths.get(key)) for key in u_paths}
+
+    def _trend_bootstrap(self, speed, direction, k_now, draws):
+        """``{id: (ln u0 paths, direction paths)}`` of the ``trend_bootstrap`` model.
+
+        Each damped trend's path without innovations (its smoothing parameters drawn from
+        their posterior per path) plus the history's detrended changes, block-bootstrapped
+        with one block sequence for every anemometer, speed and direction
+        (:mod:`cw_ros.warning.history_bootstrap`).
+        """
+        st = self.settings
+        if not speed:
+            return {}
+        n = int(st.history / st.step)
+        series = {}
+        for key in speed:
+            bins = self._series[key].bins
+            entries = [bins.get(k) for k in range(k_now - n, k_now + 1)]
+            u = np.array([math.nan if e is None else e[0] for e in entries])
+            d = np.array([math.nan if e is None else e[2] for e in entries])
+            ok = np.isfinite(d)
+            d[ok] = np.unwrap(d[ok])
+            series[key] = (u, d)
+        # from where every anemometer has data: a record's empty start is no history
+        first = max(int(np.flatnonzero(np.isfinite(u))[0]) for u, _ in series.values())
+        steps = draws.block_uniforms.shape[1]
+        index = block_indices(n - first, steps, MEAN_BLOCK / st.step, draws.block_uniforms)
+        zeros = np.zeros((st.n_paths, steps))
+        out = {}
+        for key, mu in speed.items():
+            u, d = series[key]
+            log_u = np.clip(mu.simulate(steps, zeros, draws.uniforms, MARGIN_MIN, MARGIN_MAX)
+                            + bootstrap_deviations(u[first:], index), MARGIN_MIN, MARGIN_MAX)
+            paths_d = None
+            if key in direction:
+                paths_d = (direction[key].simulate(steps, zeros, draws.direction_uniforms)
+                           + bootstrap_deviations(d[first:], index))
+            out[key] = (log_u, paths_d)
+        return out
 
     def _correlation(self, models, counts):
         """``(rho, index)``: the innovations' correlation and each anemometer's draw row.

@@ -60,6 +60,21 @@ def block_indices(n_changes, steps, mean_block, uniforms):
     return index
 
 
+def bootstrap_deviations(series, index):
+    """Paths of the history's *detrended* changes, summed: (paths, steps), starting from 0.
+
+    The changes of ``series`` less their mean over the history (the history's average trend
+    taken out), resampled by ``index`` as in :func:`bootstrap_paths`: the spread about a mean
+    path that some other model gives (the ``trend_bootstrap`` forecast: the damped trend's
+    path, the history's wander about it).
+    """
+    series = np.asarray(series, dtype=float)
+    changes = np.diff(series)
+    known = np.isfinite(changes)
+    changes = np.where(known, changes - (changes[known].mean() if known.any() else 0.0), 0.0)
+    return np.cumsum(changes[index], axis=1)
+
+
 def bootstrap_paths(series, index):
     """Paths of each series: its last value plus the cumulative changes picked by ``index``.
 
