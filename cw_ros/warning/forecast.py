@@ -777,7 +777,7 @@ class WarningForecaster:
         """Fits and paths of ``ln u0`` and of the unwrapped direction at each anemometer."""
         st = self.settings
         n = int(st.history / st.step)
-        fits, speed, direction = {}, {}, {}
+        fits, speed, direction, histories = {}, {}, {}, {}
         for a, _ in valid:
             bins = self._series[a.id].bins
             entries = [bins.get(k) for k in range(k_now - n, k_now + 1)]
@@ -785,6 +785,7 @@ class WarningForecaster:
             d = np.array([math.nan if e is None else e[2] for e in entries])
             ok = np.isfinite(d)
             d[ok] = np.unwrap(d[ok])
+            histories[a.id] = (u, d)
             m = self._window_steps(a.id)
             if st.model == "bootstrap":
                 enough = math.isfinite(u[-1]) and np.isfinite(u).sum() > st.min_points
@@ -834,41 +835,33 @@ class WarningForecaster:
                                 if key in direction else None)
                           for key, u in speed.items()}
         if st.model == "trend_bootstrap":
-            return fits, self._trend_bootstrap(speed, direction, k_now, draws)
+            return fits, self._trend_bootstrap(speed, direction, histories, draws)
         u_paths = self._simulate_models(speed, draws.common, draws.own, draws.uniforms, counts)
         d_paths = self._simulate_models(direction, draws.direction_common, draws.direction_own,
                                         draws.direction_uniforms, {"rho": []}, bounds=False)
         return fits, {key: (u_paths[key], d_paths.get(key)) for key in u_paths}
 
-    def _trend_bootstrap(self, speed, direction, k_now, draws):
+    def _trend_bootstrap(self, speed, direction, histories, draws):
         """``{id: (ln u0 paths, direction paths)}`` of the ``trend_bootstrap`` model.
 
         Each damped trend's path without innovations (its smoothing parameters drawn from
         their posterior per path) plus the history's detrended changes, block-bootstrapped
         with one block sequence for every anemometer, speed and direction
-        (:mod:`cw_ros.warning.history_bootstrap`).
+        (:mod:`cw_ros.warning.history_bootstrap`).  ``histories``: ``{id: (ln u0, unwrapped
+        direction)}`` on the grid over the history, as the trends were fitted to.
         """
         st = self.settings
         if not speed:
             return {}
-        n = int(st.history / st.step)
-        series = {}
-        for key in speed:
-            bins = self._series[key].bins
-            entries = [bins.get(k) for k in range(k_now - n, k_now + 1)]
-            u = np.array([math.nan if e is None else e[0] for e in entries])
-            d = np.array([math.nan if e is None else e[2] for e in entries])
-            ok = np.isfinite(d)
-            d[ok] = np.unwrap(d[ok])
-            series[key] = (u, d)
         # from where every anemometer has data: a record's empty start is no history
-        first = max(int(np.flatnonzero(np.isfinite(u))[0]) for u, _ in series.values())
+        first = max(int(np.flatnonzero(np.isfinite(histories[key][0]))[0]) for key in speed)
+        n = int(st.history / st.step)
         steps = draws.block_uniforms.shape[1]
         index = block_indices(n - first, steps, MEAN_BLOCK / st.step, draws.block_uniforms)
         zeros = np.zeros((st.n_paths, steps))
         out = {}
         for key, mu in speed.items():
-            u, d = series[key]
+            u, d = histories[key]
             log_u = np.clip(mu.simulate(steps, zeros, draws.uniforms, MARGIN_MIN, MARGIN_MAX)
                             + bootstrap_deviations(u[first:], index), MARGIN_MIN, MARGIN_MAX)
             paths_d = None
