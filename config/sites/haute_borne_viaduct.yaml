@@ -2,7 +2,7 @@
 # Barrois plateau (Meuse, France), its deck 70 m above the terrain, two anemometers 10 m above
 # the deck -- 80 m above the ground, where the nacelle anemometers of La Haute Borne's wind
 # turbines R80711 and R80790 (420 m apart) measured the 10-min means of
-# data/la_haute_borne/storms.csv.  The viaduct is hypothetical; the wind is real.  Read by
+# data/la_haute_borne/storm_*.csv.  The viaduct is hypothetical; the wind is real.  Read by
 # cw_ros.warning.site.load_site; every key is validated and an unknown key is an error.  SI
 # units unless the key name says otherwise.
 
