@@ -794,10 +794,9 @@ class WarningForecaster:
                     fits[a.id] = None
                     continue
                 counts["fits"] += 1
-                fits[a.id] = "bootstrap"
-                speed[a.id] = u
+                fits[a.id] = speed[a.id] = "bootstrap"     # the paths: the history itself
                 if math.isfinite(d[-1]):
-                    direction[a.id] = d
+                    direction[a.id] = "bootstrap"
                 continue
             if st.model == "passage":
                 window = float(self._latest[a.id].window)
@@ -821,25 +820,32 @@ class WarningForecaster:
         if st.model == "passage":
             return fits, self._simulate_passages(speed, draws, counts)
         if st.model == "bootstrap":
-            # one block sequence for every anemometer, speed and direction (the history's
-            # joint changes); the histories share the grid, so one index serves them all
-            # (from where every anemometer has data: a record's empty start is no history)
             if not speed:
                 return fits, {}
-            first = max(int(np.flatnonzero(np.isfinite(u))[0]) for u in speed.values())
-            index = block_indices(n - first, draws.block_uniforms.shape[1],
-                                  MEAN_BLOCK / st.step, draws.block_uniforms)
-            return fits, {key: (np.clip(bootstrap_paths(u[first:], index), MARGIN_MIN,
-                                        MARGIN_MAX),
-                                bootstrap_paths(direction[key][first:], index)
+            first, index = self._block_index(speed, histories, draws)
+            return fits, {key: (np.clip(bootstrap_paths(histories[key][0][first:], index),
+                                        MARGIN_MIN, MARGIN_MAX),
+                                bootstrap_paths(histories[key][1][first:], index)
                                 if key in direction else None)
-                          for key, u in speed.items()}
+                          for key in speed}
         if st.model == "trend_bootstrap":
             return fits, self._trend_bootstrap(speed, direction, histories, draws)
         u_paths = self._simulate_models(speed, draws.common, draws.own, draws.uniforms, counts)
         d_paths = self._simulate_models(direction, draws.direction_common, draws.direction_own,
                                         draws.direction_uniforms, {"rho": []}, bounds=False)
         return fits, {key: (u_paths[key], d_paths.get(key)) for key in u_paths}
+
+    def _block_index(self, keys, histories, draws):
+        """``(first, index)``: the bootstraps' block sequence, one for all ``keys``.
+
+        One block sequence serves every anemometer, speed and direction (the history's joint
+        changes; the histories share the grid), over the history from ``first``, where every
+        anemometer has data (a record's empty start is no history).
+        """
+        first = max(int(np.flatnonzero(np.isfinite(histories[key][0]))[0]) for key in keys)
+        n = int(self.settings.history / self.settings.step)
+        return first, block_indices(n - first, draws.block_uniforms.shape[1],
+                                    MEAN_BLOCK / self.settings.step, draws.block_uniforms)
 
     def _trend_bootstrap(self, speed, direction, histories, draws):
         """``{id: (ln u0 paths, direction paths)}`` of the ``trend_bootstrap`` model.
@@ -853,11 +859,8 @@ class WarningForecaster:
         st = self.settings
         if not speed:
             return {}
-        # from where every anemometer has data: a record's empty start is no history
-        first = max(int(np.flatnonzero(np.isfinite(histories[key][0]))[0]) for key in speed)
-        n = int(st.history / st.step)
-        steps = draws.block_uniforms.shape[1]
-        index = block_indices(n - first, steps, MEAN_BLOCK / st.step, draws.block_uniforms)
+        first, index = self._block_index(speed, histories, draws)
+        steps = index.shape[1]
         zeros = np.zeros((st.n_paths, steps))
         out = {}
         for key, mu in speed.items():
