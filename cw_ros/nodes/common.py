@@ -4,10 +4,13 @@ Everything here is adapter code; the decisions live in ``cw_ros.warning`` and
 ``cw_ros.wind.statistics``.
 """
 
+import contextlib
 import gc
 import os
 import pathlib
+import signal
 import sys
+import threading
 import traceback
 
 import rclpy
@@ -16,6 +19,7 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
+from rclpy.signals import SignalHandlerOptions
 
 from cw_ros.messages import stamp_fields, statistics_fields, warning_fields
 
@@ -139,6 +143,60 @@ def fill_rclpy(msg, values):
     return msg
 
 
+def init_rclpy(args=None):
+    """``rclpy.init`` for a cw_ros process: rclpy installs no signal handler of its own.
+
+    SIGINT and SIGTERM are the process's to handle, with :func:`stop_signals`.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+
+@contextlib.contextmanager
+def stop_signals(on_stop=None):
+    """SIGINT and SIGTERM set the flag this yields (and call ``on_stop``) instead of raising.
+
+    Python's own SIGINT handler raises ``KeyboardInterrupt`` at whatever the main thread runs
+    at that moment: a callback halfway through an update, or rclpy's ``take_message``, where
+    pybind11 reports it as ``RuntimeError: Unable to convert call argument '0' to Python
+    object``.  With samples arriving, 11 of 12 Ctrl-Cs of ``bringup`` ended that way, as a
+    FATAL error with status 1 (seen first when two test runs shared a DDS domain).  SIGTERM's
+    default (what ``ros2 launch`` sends after SIGINT, and what a service manager sends) ends
+    the process without running any ``finally``: a recorder loses its bag's summary.  With the
+    flag, the loop finishes the callback it is in, sees the flag and returns, and the process
+    shuts down cleanly.  A second signal raises ``KeyboardInterrupt`` as before, so a process
+    that hangs can still be interrupted.  The previous handlers come back on exit.  Outside
+    the main thread (where Python allows no handler) nothing is installed.
+    """
+    stop = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+
+    def handler(signum, frame):
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+        if on_stop is not None:
+            on_stop()
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def spin_until_stopped(executor, stop, period=0.5):
+    """Spin ``executor`` until ``stop`` is set or the context shuts down.
+
+    ``spin_once`` with a timeout, so that a stop request is seen within ``period`` seconds even
+    when nothing arrives (rclpy's ``EventsExecutor.spin()`` never dispatches either, 9.1.2).
+    """
+    while rclpy.ok() and not stop.is_set():
+        executor.spin_once(timeout_sec=period)
+
+
 def spin_node(factory, args=None, events=False):
     """``main()`` body of a node: init, build, spin, clean shutdown; return an exit status."""
     return spin_nodes([factory], args, events)
@@ -155,47 +213,47 @@ def spin_nodes(factories, args=None, events=False):
     message and status 2; the nodes already built are destroyed cleanly.  A lifecycle node
     (``cw_ros.nodes.lifecycle``) is started once built, in order: with ``autostart`` it is
     configured and activated (a bad file leaves it unconfigured, the process keeps serving its
-    lifecycle services; with ``exit_on_error`` it stops as above).
+    lifecycle services; with ``exit_on_error`` it stops as above).  SIGINT and SIGTERM stop
+    the spin between callbacks (:func:`stop_signals`): status 0.
     """
-    rclpy.init(args=args)
+    init_rclpy(args)
     nodes = []
-    try:
-        for factory in factories:
-            nodes.append(factory())
-            if hasattr(nodes[-1], "start"):
-                nodes[-1].start()
-        executor = make_executor(nodes, events)
-        for node in nodes:
-            executor.add_node(node)
-        # What exists now stays for the process's life (modules, the site, the statistics'
-        # windows): frozen, the cyclic collector never walks it again, so a full collection
-        # while a warning waits costs about 25 ms instead of 100 ms with 20 full 10-min windows
-        # (bench/bench_gc.py, on the 2-core development machine under load).  Cyclic garbage
-        # among these objects would never be freed: only a node reconfigured at run time drops
-        # any, once.
-        gc.freeze()
-        if events and nodes:
-            nodes[0].get_logger().info(f"executor: {type(executor).__name__}")
-        if isinstance(executor, SingleThreadedExecutor):
-            executor.spin()
-        else:   # the EventsExecutor's spin() never dispatches (rclpy 9.1.2); spin_once does
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.5)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except StartupError as exc:
-        print(f"[FATAL] {short_message(exc)}", file=sys.stderr, flush=True)
-        return 2
-    except Exception as exc:  # a bug, not a bad file: say what it was, then shut down cleanly
-        traceback.print_exc(limit=8)
-        print(f"[FATAL] unexpected error while starting: {type(exc).__name__}: "
-              f"{short_message(exc)}", file=sys.stderr, flush=True)
-        return 1
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    with stop_signals() as stop:
+        phase = "while starting"
+        try:
+            for factory in factories:
+                nodes.append(factory())
+                if hasattr(nodes[-1], "start"):
+                    nodes[-1].start()
+            executor = make_executor(nodes, events)
+            for node in nodes:
+                executor.add_node(node)
+            # What exists now stays for the process's life (modules, the site, the statistics'
+            # windows): frozen, the cyclic collector never walks it again, so a full collection
+            # while a warning waits costs about 25 ms instead of 100 ms with 20 full 10-min windows
+            # (bench/bench_gc.py, on the 2-core development machine under load).  Cyclic garbage
+            # among these objects would never be freed: only a node reconfigured at run time drops
+            # any, once.
+            gc.freeze()
+            if events and nodes:
+                nodes[0].get_logger().info(f"executor: {type(executor).__name__}")
+            phase = "while running"
+            spin_until_stopped(executor, stop)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except StartupError as exc:
+            print(f"[FATAL] {short_message(exc)}", file=sys.stderr, flush=True)
+            return 2
+        except Exception as exc:  # a bug, not a bad file: say what it was, then shut down cleanly
+            traceback.print_exc(limit=8)
+            print(f"[FATAL] unexpected error {phase}: {type(exc).__name__}: "
+                  f"{short_message(exc)}", file=sys.stderr, flush=True)
+            return 1
+        finally:
+            for node in nodes:
+                node.destroy_node()
+            rclpy.try_shutdown()
+        return 0
 
 
 def make_executor(nodes, events=True):

@@ -14,7 +14,6 @@ the recorder starts late.
 """
 
 import argparse
-import signal
 import sys
 import time
 
@@ -22,7 +21,7 @@ import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from cw_ros.bags.writer import BagWriter, qos
-from cw_ros.nodes.common import clock_seconds
+from cw_ros.nodes.common import clock_seconds, init_rclpy, stop_signals
 from cw_ros.nodes.replay import message_type
 
 
@@ -52,13 +51,15 @@ def main(args=None):
     except FileExistsError as exc:
         print(f"record: error: {exc}", file=sys.stderr, flush=True)
         return 2
-    rclpy.init(args=[argv[0], *argv[1 + len(own):]])
-    node = rclpy.create_node("record")
+    init_rclpy([argv[0], *argv[1 + len(own):]])
+    with stop_signals() as stop:
+        return _record(cli, bag, rclpy.create_node("record"), stop)
+
+
+def _record(cli, bag, node, stop):
+    """Record until ``stop``, ``--duration`` or shutdown; close the bag whatever happens."""
     wanted = {"/" + t.lstrip("/") for t in cli.topics}
     subscribed = {}
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.append(True))
 
     def discover():
         for name, types in node.get_topic_names_and_types():
@@ -81,7 +82,7 @@ def main(args=None):
 
     start = last_flush = time.monotonic()
     try:
-        while rclpy.ok() and not stop:
+        while rclpy.ok() and not stop.is_set():
             now = time.monotonic()
             if cli.duration is not None and now - start > cli.duration:
                 break

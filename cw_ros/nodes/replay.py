@@ -30,7 +30,7 @@ from cw_ros.bags.lockstep import Lockstep
 from cw_ros.bags.reader import BagDamaged, BagError, read_messages, topics
 from cw_ros.bags.replay import Pacer, ReplayOptions, select
 from cw_ros.messages import stamp_seconds
-from cw_ros.nodes.common import seconds_to_stamp
+from cw_ros.nodes.common import init_rclpy, seconds_to_stamp, stop_signals
 
 _RELIABILITY = {"reliable": ReliabilityPolicy.RELIABLE,
                 "best_effort": ReliabilityPolicy.BEST_EFFORT,
@@ -311,38 +311,40 @@ def main(args=None):
     # own options end at --ros-args (remove_ros_args would also eat FROM:=TO remappings)
     own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
     cli, options = parse_args(own)
-    rclpy.init(args=[argv[0], *argv[1 + len(own):]])
+    init_rclpy([argv[0], *argv[1 + len(own):]])
     node = rclpy.create_node("replay")
     status, player = 0, None
-    try:
-        player = Player(node, cli.bag, options, cli.clock_hz, not cli.no_clock,
-                        cli.lockstep, cli.lockstep_lag, cli.lockstep_timeout)
-        node.get_logger().info(f"playing {cli.bag} at rate {options.rate}: "
-                               f"{', '.join(sorted(player.publishers)) or 'no topics'}")
-        if cli.wait_for_subscribers > 0:
-            player.wait_for_subscribers(cli.wait_for_subscribers)
-        player.run()
-        player.flush()
-        timeouts = player.lockstep.timeouts if player.lockstep is not None else 0
-        node.get_logger().info(f"done: {player.published} messages"
-                               + (f" ({player.publish_retries} publishes retried after the "
-                                  "middleware refused them)" if player.publish_retries else "")
-                               + (f" ({timeouts} lockstep waits timed out)" if timeouts else ""))
-    except BagDamaged as exc:
-        if player is not None:
-            player.flush()   # what was played reaches the subscribers before the exit
-        played = player.published if player is not None else 0
-        print(f"replay: INCOMPLETE: {played} messages played, but {exc}",
-              file=sys.stderr, flush=True)
-        status = 1
-    except BagError as exc:
-        print(f"replay: error: {exc}", file=sys.stderr, flush=True)
-        status = 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    # Ctrl-C or SIGTERM stops at the next message; what was played is flushed as at the end
+    with stop_signals(on_stop=lambda: player is not None and player.stop()):
+        try:
+            player = Player(node, cli.bag, options, cli.clock_hz, not cli.no_clock,
+                            cli.lockstep, cli.lockstep_lag, cli.lockstep_timeout)
+            node.get_logger().info(f"playing {cli.bag} at rate {options.rate}: "
+                                   f"{', '.join(sorted(player.publishers)) or 'no topics'}")
+            if cli.wait_for_subscribers > 0:
+                player.wait_for_subscribers(cli.wait_for_subscribers)
+            player.run()
+            player.flush()
+            timeouts = player.lockstep.timeouts if player.lockstep is not None else 0
+            retried = (f" ({player.publish_retries} publishes retried after the middleware "
+                       "refused them)" if player.publish_retries else "")
+            timed_out = f" ({timeouts} lockstep waits timed out)" if timeouts else ""
+            node.get_logger().info(f"done: {player.published} messages{retried}{timed_out}")
+        except BagDamaged as exc:
+            if player is not None:
+                player.flush()   # what was played reaches the subscribers before the exit
+            played = player.published if player is not None else 0
+            print(f"replay: INCOMPLETE: {played} messages played, but {exc}",
+                  file=sys.stderr, flush=True)
+            status = 1
+        except BagError as exc:
+            print(f"replay: error: {exc}", file=sys.stderr, flush=True)
+            status = 1
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
     return status
 
 

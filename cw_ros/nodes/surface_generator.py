@@ -36,7 +36,8 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from cw_ros.nodes.common import (PROGRESS_QOS, SURFACE_UPDATE_QOS, StartupError, clock_seconds,
-                                 declare, resolve_config_path, seconds_to_stamp, short_message)
+                                 declare, init_rclpy, resolve_config_path, seconds_to_stamp,
+                                 short_message, spin_until_stopped, stop_signals)
 from cw_ros.nodes.lifecycle import ManagedNode
 
 ROAD_CLASSES = ["car", "van", "bus", "truck", "car_trailer", "car_light_trailer"]
@@ -199,23 +200,24 @@ class SurfaceGeneratorNode(ManagedNode):
 
 def main(args=None):
     """Run ``surface_generator``; exit status 1 when the build failed (``exit_when_done``)."""
-    rclpy.init(args=args)
+    init_rclpy(args)
     node = None
-    try:
-        node = SurfaceGeneratorNode()
-        node.start()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except StartupError as exc:
-        print(f"[FATAL] {short_message(exc)}", file=sys.stderr, flush=True)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    with stop_signals() as stop:
+        try:
+            node = SurfaceGeneratorNode()
+            node.start()
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+            spin_until_stopped(executor, stop)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except StartupError as exc:
+            print(f"[FATAL] {short_message(exc)}", file=sys.stderr, flush=True)
+            return 2
+        finally:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return 1 if node is not None and node.failed else 0
 
 
