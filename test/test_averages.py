@@ -184,11 +184,12 @@ def read_excerpt(path):
     return rows
 
 
-def test_the_excerpt_holds_twelve_storms_of_two_turbines_complete():
+def test_the_excerpt_holds_sixteen_storms_of_two_turbines_complete():
     files = sorted(HAUTE_BORNE.glob("storm_*.csv"))
     assert [f.stem[6:] for f in files] == [
-        "2014-08-26", "2014-10-21", "2014-12-27", "2015-01-03", "2015-01-09", "2015-02-06",
-        "2015-03-02", "2015-03-31", "2015-05-05", "2015-08-24", "2015-09-13", "2015-09-16"]
+        "2014-02-07", "2014-02-13", "2014-08-26", "2014-10-21", "2014-11-03", "2014-12-27",
+        "2015-01-03", "2015-01-09", "2015-01-28", "2015-02-06", "2015-03-02", "2015-03-31",
+        "2015-05-05", "2015-08-24", "2015-09-13", "2015-09-16"]
     for f in files:
         rows = read_excerpt(f)
         assert sorted(rows) == ["R80711", "R80790"]

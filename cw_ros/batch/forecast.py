@@ -42,6 +42,7 @@ import numpy as np
 from cw_ros.bags.reader import read_messages
 from cw_ros.messages import CLOSED, snapshot_from_statistics
 from cw_ros.warning.forecast import ForecastScheduler, ForecastSettings, WarningForecaster
+from cw_ros.warning.forecast_pool import make_forecaster
 from cw_ros.warning.site import load_site, load_site_surfaces
 from cw_ros.wind.statistics import WindSnapshot
 
@@ -74,7 +75,7 @@ def forecasts_from_analysis(site, result, statistics, policy=None,
     policy = result.policies[0] if policy is None else policy
     if surfaces is None:
         surfaces = load_site_surfaces(site, missing_ok=True)
-    forecaster = WarningForecaster(site, surfaces, policy=policy, settings=settings)
+    forecaster = make_forecaster(site, surfaces, policy=policy, settings=settings)
     return _feed(ForecastScheduler(forecaster), result, statistics, policy)
 
 
@@ -195,6 +196,9 @@ def pit(site, result, statistics, policy=None, settings=ForecastSettings(), surf
     ``forecasts``: a list to which the forecasts made are appended (they equal
     :func:`forecasts_from_analysis`'s, so a caller that wants both computes them once).
     """
+    if settings.model == "pool":
+        raise ValueError("pit: model pool has no margin paths of its own; take the PIT of "
+                         "each member (structural, bootstrap)")
     policy = result.policies[0] if policy is None else policy
     if surfaces is None:
         surfaces = load_site_surfaces(site, missing_ok=True)

@@ -17,8 +17,8 @@ from cw_ros.messages import stamp_seconds, snapshot_from_statistics
 from cw_ros.nodes.common import (WARNING_QOS, StartupError, declare,
                                  fill_rclpy, resolve_config_path, spin_node)
 from cw_ros.warning.chain import build_monitor
-from cw_ros.warning.forecast import (ForecastScheduler, ForecastSettings, WarningForecaster,
-                                     forecast_fields)
+from cw_ros.warning.forecast import ForecastScheduler, ForecastSettings, forecast_fields
+from cw_ros.warning.forecast_pool import make_forecaster
 from cw_ros.wind.statistics import WindSnapshot
 
 
@@ -61,8 +61,8 @@ class WarningForecastNode(Node):
             "step": declare(self, "step", d.step, "Grid step of the 10-min mean, s.",
                             low=1.0, high=3600.0),
             "model": declare(self, "model", d.model, "Time-series model: structural, "
-                             "passage, bootstrap, trend_bootstrap, damped_trend or "
-                             "arima."),
+                             "passage, bootstrap, trend_bootstrap, damped_trend, arima "
+                             "or pool."),
             "order": declare(self, "order", d.order, "AR order of the differences (model "
                              "arima).", low=1, high=20),
             "history": declare(self, "history", d.history, "Sliding fit window, s.",
@@ -87,8 +87,8 @@ class WarningForecastNode(Node):
         except (ValueError, OSError) as exc:
             raise StartupError(f"warning_forecast: {exc}") from exc
         self.site = site
-        self.forecaster = WarningForecaster(site, monitor.engine.surfaces,
-                                            policy=monitor.engine.policy, settings=settings)
+        self.forecaster = make_forecaster(site, monitor.engine.surfaces,
+                                          policy=monitor.engine.policy, settings=settings)
         self.scheduler = ForecastScheduler(self.forecaster)
         self.publisher = self.create_publisher(WarningForecast, forecast_topic, WARNING_QOS)
         self.create_subscription(WindStatistics, statistics_topic, self.on_statistics,

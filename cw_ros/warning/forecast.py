@@ -62,6 +62,10 @@ offline):
   (each path's smoothing parameters drawn from their posterior, no innovations) and takes the
   spread about it from the history's changes less their mean, bootstrapped in the same way.
 
+  ``model="pool"`` runs the structural model and the bootstrap side by side and publishes
+  their rise probabilities weighted by each one's Brier score at the site so far
+  (:mod:`cw_ros.warning.forecast_pool`).
+
   ``model="damped_trend"`` is one damped trend of the margin itself, ``model="arima"`` the
   first model, ARIMA(p, 1, 0) of the margin (``dz_t = sum_i a_i dz_{t-i} + e_t``, least
   squares, coefficients and scale from their posterior under the flat prior ``p(a, s^2) ~ 1 /
@@ -137,7 +141,8 @@ CALIBRATION_EPS = 1e-3
 #: must not run away; a factor of 100 either way is far beyond any level change.
 MARGIN_MIN, MARGIN_MAX = -math.log(100.0), math.log(100.0)
 #: The time-series models of the margin (ForecastSettings.model).
-MODELS = ("structural", "passage", "bootstrap", "trend_bootstrap", "damped_trend", "arima")
+MODELS = ("structural", "passage", "bootstrap", "trend_bootstrap", "damped_trend", "arima",
+          "pool")
 #: Spacing of the directions at which the structural model evaluates the policy's reach
 #: (linear interpolation of ln u_reach between them): 5 degrees, a third of the shipped
 #: surfaces' 15-degree wind-angle step (between which they interpolate themselves).
@@ -557,6 +562,9 @@ class WarningForecaster:
     """
 
     def __init__(self, site, surfaces, policy=None, settings=ForecastSettings()):
+        if settings.model == "pool":
+            raise ValueError("model pool: a pool of forecasters, built by "
+                             "cw_ros.warning.forecast_pool.make_forecaster")
         self.site, self.surfaces, self.settings = site, dict(surfaces), settings
         policy = site.policy if policy is None else policy
         self.policy = make_policy(policy, site) if isinstance(policy, str) else policy
@@ -628,6 +636,11 @@ class WarningForecaster:
     def ready(self):
         """Whether a level of every class is known."""
         return len(self._known) == len(self._levels)
+
+    @property
+    def has_statistics(self):
+        """Whether any statistics arrived."""
+        return bool(self._latest)
 
     def _valid(self, now):
         out = []
@@ -1206,7 +1219,7 @@ class ForecastScheduler:
         t = self._next
         self._apply_until(t)
         self._next += self.forecaster.settings.period
-        if self.forecaster.ready and self.forecaster._latest:
+        if self.forecaster.ready and self.forecaster.has_statistics:
             return [self.forecaster.forecast(t)]
         return []
 
