@@ -180,7 +180,7 @@ def read_excerpt(path):
         for r in csv.DictReader(f):
             stamp = datetime.datetime.fromisoformat(r["Date_time"]).timestamp()
             rows.setdefault(r["Wind_turbine_name"], []).append(
-                (stamp, float(r["Ws_avg"]), float(r["Wa_avg"])))
+                (stamp, float(r["Ws_avg"] or "nan"), float(r["Wa_avg"] or "nan")))
     return rows
 
 
@@ -193,9 +193,15 @@ def test_the_excerpt_holds_sixteen_storms_of_two_turbines_complete():
     for f in files:
         rows = read_excerpt(f)
         assert sorted(rows) == ["R80711", "R80790"]
-        for values in rows.values():
+        for turbine, values in rows.items():
             stamps = np.array(sorted(v[0] for v in values))
-            assert stamps.size == 145 and np.all(np.diff(stamps) == 600.0)   # 24 h, no gap
+            assert stamps.size == 145 and np.all(np.diff(stamps) == 600.0)   # 24 h, every row
+            empty = [datetime.datetime.fromtimestamp(v[0], datetime.timezone.utc).strftime(
+                "%H:%M") for v in values if math.isnan(v[1])]
+            # the source's one gap in these storms: R80711's last 40 min of 2014-02-07
+            # (UTC; 15:40-16:10 local), kept as the source has it: the import leaves a gap
+            assert empty == (["14:40", "14:50", "15:00", "15:10"] if (
+                f.stem == "storm_2014-02-07" and turbine == "R80711") else []), (f, turbine)
     # the strongest 10-min mean of 2014-2015 at these two turbines (session 27's probe of
     # the whole file): 19.31 m/s at R80790, 2015-03-31 07:40 local time
     peak = max((v for vs in read_excerpt(HAUTE_BORNE / "storm_2015-03-31.csv").values()
