@@ -42,7 +42,7 @@ import numpy as np
 from cw_ros.bags.reader import read_messages
 from cw_ros.messages import CLOSED, snapshot_from_statistics
 from cw_ros.warning.forecast import ForecastScheduler, ForecastSettings, WarningForecaster
-from cw_ros.warning.forecast_pool import make_forecaster
+from cw_ros.warning.forecast_pool import add_losses, make_forecaster, read_losses, write_losses
 from cw_ros.warning.site import load_site, load_site_surfaces
 from cw_ros.wind.statistics import WindSnapshot
 
@@ -59,7 +59,7 @@ def statistics_of_analysis(out):
 
 
 def forecasts_from_analysis(site, result, statistics, policy=None,
-                            settings=ForecastSettings(), surfaces=None):
+                            settings=ForecastSettings(), surfaces=None, forecaster=None):
     """The forecasts the live node makes for the statistics and levels of an analysis.
 
     Parameters
@@ -71,11 +71,15 @@ def forecasts_from_analysis(site, result, statistics, policy=None,
         In received order (:func:`statistics_of_analysis`).
     policy : str, optional
         A policy of ``result`` (default: its first).
+    forecaster : optional
+        The forecaster to feed (default: a new one of ``settings``), e.g. a pool that starts
+        from a losses file and whose losses the caller reads afterwards.
     """
     policy = result.policies[0] if policy is None else policy
     if surfaces is None:
         surfaces = load_site_surfaces(site, missing_ok=True)
-    forecaster = make_forecaster(site, surfaces, policy=policy, settings=settings)
+    if forecaster is None:
+        forecaster = make_forecaster(site, surfaces, policy=policy, settings=settings)
     return _feed(ForecastScheduler(forecaster), result, statistics, policy)
 
 
@@ -373,20 +377,39 @@ def plot_reliability(result, path):
     return path
 
 
-def run_backtest(bags, site_file, out, policy=None, settings=ForecastSettings()):
-    """Analyse each bag, forecast, backtest; write ``reliability.png`` and ``backtest.txt``."""
+def run_backtest(bags, site_file, out, policy=None, settings=ForecastSettings(),
+                 pool_losses=None):
+    """Analyse each bag, forecast, backtest; write ``reliability.png`` and ``backtest.txt``.
+
+    With ``settings.model == "pool"`` each record's pool starts from ``pool_losses`` (a
+    losses file, :func:`cw_ros.warning.forecast_pool.read_losses`; None: equal weights), and
+    ``pool_losses.json`` gets that plus what every record taught (the records are scored
+    independently, their lessons add up).
+    """
     from cw_ros.batch.analyze import analyze
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     site = site_file if hasattr(site_file, "anemometers") else load_site(site_file)
     surfaces = load_site_surfaces(site, missing_ok=True)
+    pooled = settings.model == "pool"
+    start = read_losses(pool_losses, site, settings.horizons) if pooled and pool_losses else {}
+    learnt = start
     records = []
     for i, bag in enumerate(bags):
         work = out / f"analysis_{i}"
         result = analyze(bag, site, policies=(policy,), out=work, plot=False)
+        forecaster = make_forecaster(site, surfaces, settings=settings, losses=start,
+                                     policy=result.policies[0] if policy is None else policy)
         forecasts = forecasts_from_analysis(site, result, statistics_of_analysis(work),
-                                            settings=settings, surfaces=surfaces)
+                                            settings=settings, surfaces=surfaces,
+                                            forecaster=forecaster)
         records.append((forecasts, result))
+        if pooled:
+            taught = {key: {m: v - start.get(key, {}).get(m, 0.0) for m, v in row.items()}
+                      for key, row in forecaster.losses.items()}
+            learnt = add_losses(learnt, taught)
+    if pooled:
+        write_losses(out / "pool_losses.json", learnt, site.site_id, settings.period)
     scores = backtest(records, settings.horizons)
     plot_reliability(scores, out / "reliability.png")
     text = scores.summary() + "per record (BSS against persistence / climatology):\n"

@@ -30,6 +30,9 @@ def add_backtest_parser(sub):
                         "60): longer makes a long record cheaper to score")
     p.add_argument("--model", default=ForecastSettings.model, choices=MODELS,
                    help="the forecast's time-series model (default the node's, structural)")
+    p.add_argument("--pool-losses", type=pathlib.Path, default=None, metavar="FILE",
+                   help="model pool: start every record from the losses in FILE (a "
+                        "pool_losses.json an earlier backtest wrote; default equal weights)")
     p.set_defaults(func=run_backtest_command)
 
 
@@ -41,10 +44,14 @@ def run_backtest_command(args):
     out = args.out or first.with_name(first.name.removesuffix(".mcap") + "-backtest")
     settings = ForecastSettings(seed=args.seed, n_paths=args.paths, period=args.period,
                                 model=args.model)
+    if args.pool_losses is not None and args.model != "pool":
+        raise SystemExit(f"--pool-losses: only with --model pool, not {args.model}")
     scores, records = run_backtest(args.bag, args.site, out, policy=args.policy,
-                                   settings=settings)
+                                   settings=settings, pool_losses=args.pool_losses)
     print(f"{sum(len(f) for f, _ in records)} forecasts over {len(records)} record(s)")
     print(scores.summary(), end="")
     print(f"reliability diagram: {out / 'reliability.png'}")
     print(f"report: {out / 'backtest.txt'}")
+    if args.model == "pool":
+        print(f"pool losses: {out / 'pool_losses.json'}")
     return 0

@@ -9,6 +9,8 @@ assumptions are in :mod:`cw_ros.warning.forecast`; ``crosswind bags backtest`` c
 same forecasts offline.  A bad message is counted and never fatal.
 """
 
+import pathlib
+
 from cw_msgs.msg import WarningForecast, WindStatistics, WindWarning
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -18,7 +20,7 @@ from cw_ros.nodes.common import (WARNING_QOS, StartupError, declare,
                                  fill_rclpy, resolve_config_path, spin_node)
 from cw_ros.warning.chain import build_monitor
 from cw_ros.warning.forecast import ForecastScheduler, ForecastSettings, forecast_fields
-from cw_ros.warning.forecast_pool import make_forecaster
+from cw_ros.warning.forecast_pool import make_forecaster, read_losses, write_losses
 from cw_ros.wind.statistics import WindSnapshot
 
 
@@ -77,6 +79,10 @@ class WarningForecastNode(Node):
             "seed": declare(self, "seed", d.seed, "Seed of the Monte Carlo paths.", low=0,
                             high=2**31 - 1),
         }
+        losses_file = declare(self, "pool_losses_file", "",
+                              "model pool: file of the members' cumulative Brier losses, read "
+                              "at start if it exists and rewritten (atomically) after every "
+                              "forecast; empty: the weights start equal and are not kept.")
         if not site_file:
             raise StartupError("warning_forecast: parameter site_file is required")
         try:
@@ -84,11 +90,21 @@ class WarningForecastNode(Node):
             site, monitor = build_monitor(resolve_config_path(site_file),
                                           policy=policy or None,
                                           surfaces_dir=surfaces_dir or None)
+            self.losses_file = (pathlib.Path(losses_file)
+                                if losses_file and settings.model == "pool" else None)
+            losses = (read_losses(self.losses_file, site, settings.horizons)
+                      if self.losses_file is not None and self.losses_file.exists() else None)
         except (ValueError, OSError) as exc:
             raise StartupError(f"warning_forecast: {exc}") from exc
+        if losses_file and settings.model != "pool":
+            self.get_logger().warning(f"pool_losses_file {losses_file!r} ignored: model "
+                                      f"{settings.model!r} is not a pool")
         self.site = site
         self.forecaster = make_forecaster(site, monitor.engine.surfaces,
-                                          policy=monitor.engine.policy, settings=settings)
+                                          policy=monitor.engine.policy, settings=settings,
+                                          losses=losses)
+        if losses is not None:
+            self.get_logger().info(f"pool: weights from {self.losses_file}")
         self.scheduler = ForecastScheduler(self.forecaster)
         self.publisher = self.create_publisher(WarningForecast, forecast_topic, WARNING_QOS)
         self.create_subscription(WindStatistics, statistics_topic, self.on_statistics,
@@ -125,6 +141,13 @@ class WarningForecastNode(Node):
             self.publisher.publish(fill_rclpy(WarningForecast(),
                                               forecast_fields(self.site.site_id, forecast)))
             self.published += 1
+        if due and self.losses_file is not None:
+            try:    # what the site taught survives a restart; a full disk costs only that
+                write_losses(self.losses_file, self.forecaster.losses, self.site.site_id,
+                             self.forecaster.settings.period)
+            except OSError as exc:
+                self.get_logger().warning(f"pool_losses_file {self.losses_file}: not written "
+                                          f"({exc})", throttle_duration_sec=60.0)
 
     def _reject(self, reason):
         self.rejected += 1

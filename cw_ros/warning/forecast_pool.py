@@ -30,16 +30,23 @@ weights start equal.
 - **Lifting time.** The members' lifting quantiles are averaged with the 60-min weights
   (quantile averaging, Lichtendahl, Grushka-Cockayne & Winkler 2013, *Management Science* 59,
   1594-1611): ``inf`` where a weighted member says ``inf``.
-- The weights start equal at every start of the process (and of every record in a backtest):
-  they hold no memory of earlier records.
+- **Memory.** Without a losses file the weights start equal at every start of the process
+  (and of every record in a backtest).  With one (:func:`read_losses`, :func:`write_losses`;
+  the node's ``pool_losses_file``, the backtest's ``--pool-losses``) they start from the
+  cumulative losses it holds and go on from there: what a site's own record taught (a
+  backtest of its archive writes the sum over its records) survives a restart.  The losses
+  only grow: after a long record the weights change slowly (no forgetting; a site whose wind
+  changes character needs the file removed).
 
 Validity: as the members'; the guarantee is on the cumulative Brier score, not on calibration
 (a pool of a calibrated and an over-forecasting member is neither, until the weights settle).
 """
 
 import dataclasses
+import json
 import math
 
+from cw_ros.files import load_yaml, read_text, short, write_atomic
 from cw_ros.warning.forecast import ClassForecast, Forecast, WarningForecaster
 
 #: The pooled models (cw_ros.warning.forecast.MODELS): the best on synthetic storms and the
@@ -48,6 +55,8 @@ MEMBERS = ("structural", "bootstrap")
 #: eta of the exponential weights: the largest for which the square loss is exp-concave
 #: (Cesa-Bianchi & Lugosi 2006, section 3.3).
 LEARNING_RATE = 0.5
+#: The ``format`` of a losses file (:func:`write_losses`).
+LOSSES_FORMAT = "cw_ros forecast pool losses 1"
 
 
 class PooledForecaster:
@@ -57,7 +66,8 @@ class PooledForecaster:
     ``weights`` holds the current weights per ``(class, horizon)``.
     """
 
-    def __init__(self, site, surfaces, policy=None, settings=None, members=MEMBERS):
+    def __init__(self, site, surfaces, policy=None, settings=None, members=MEMBERS,
+                 losses=None):
         self.settings = settings
         self.members = {m: WarningForecaster(site, surfaces, policy=policy,
                                              settings=dataclasses.replace(settings, model=m))
@@ -70,6 +80,14 @@ class PooledForecaster:
         self._pending = []
         self._loss = {(c.name, h): dict.fromkeys(self.members, 0.0)
                       for c in site.classes for h in settings.horizons}
+        for key, values in (losses or {}).items():
+            if key in self._loss:
+                self._loss[key].update({m: v for m, v in values.items() if m in self.members})
+
+    @property
+    def losses(self):
+        """The cumulative losses ``{(class, horizon): {member: L}}`` (a copy)."""
+        return {key: dict(values) for key, values in self._loss.items()}
 
     def add_statistics(self, anemometer_id, snapshot):
         """As :meth:`WarningForecaster.add_statistics`, for every member."""
@@ -176,8 +194,81 @@ class PooledForecaster:
                              average("lift_probability"))
 
 
-def make_forecaster(site, surfaces, policy=None, settings=None):
-    """The forecaster of ``settings.model``: a :class:`PooledForecaster` for ``"pool"``."""
+def make_forecaster(site, surfaces, policy=None, settings=None, losses=None):
+    """The forecaster of ``settings.model``.
+
+    A :class:`PooledForecaster` for ``"pool"``, starting from ``losses`` (:func:`read_losses`).
+    """
     if settings.model == "pool":
-        return PooledForecaster(site, surfaces, policy=policy, settings=settings)
+        return PooledForecaster(site, surfaces, policy=policy, settings=settings,
+                                losses=losses)
     return WarningForecaster(site, surfaces, policy=policy, settings=settings)
+
+
+def add_losses(a, b):
+    """``a + b``, key by key (losses of two records, or of a file and a record)."""
+    out = {key: dict(values) for key, values in a.items()}
+    for key, values in b.items():
+        row = out.setdefault(key, {})
+        for m, v in values.items():
+            row[m] = row.get(m, 0.0) + v
+    return out
+
+
+def write_losses(path, losses, site_id, period):
+    """Write ``losses`` (``PooledForecaster.losses``) to ``path`` atomically, as JSON."""
+    document = {
+        "format": LOSSES_FORMAT, "site_id": str(site_id), "members": list(MEMBERS),
+        "learning_rate": LEARNING_RATE, "period": float(period),
+        "losses": {c: {f"{h:g}": {m: float(v) for m, v in values.items()}
+                       for (c2, h), values in sorted(losses.items()) if c2 == c}
+                   for c in sorted({c for c, _ in losses})}}
+    write_atomic(path, lambda fh: fh.write(json.dumps(document, indent=1) + "\n"),
+                 binary=False)
+
+
+def read_losses(path, site, horizons):
+    """The losses of a file :func:`write_losses` wrote: ``{(class, horizon): {member: L}}``.
+
+    Raises ValueError naming the file and the field: another format, another site, members
+    other than :data:`MEMBERS`, an unknown class or horizon, a loss that is not a finite
+    number >= 0.  (``period`` is informative: the losses are per outcome window, the same at
+    any period.)
+    """
+    text = read_text(path, what="forecast pool losses file")
+    try:
+        doc = load_yaml(text)          # JSON is YAML; no aliases, no duplicate keys
+    except Exception as exc:
+        raise ValueError(f"{path}: not a losses file ({exc})") from None
+
+    def bad(field, value, expected):
+        return ValueError(f"{path}: {field}: expected {expected}, got {short(value)}")
+
+    if not isinstance(doc, dict) or doc.get("format") != LOSSES_FORMAT:
+        raise bad("format", doc.get("format") if isinstance(doc, dict) else doc,
+                  repr(LOSSES_FORMAT))
+    if doc.get("site_id") != site.site_id:
+        raise bad("site_id", doc.get("site_id"), repr(site.site_id))
+    if doc.get("members") != list(MEMBERS):
+        raise bad("members", doc.get("members"), list(MEMBERS))
+    table = doc.get("losses")
+    if not isinstance(table, dict):
+        raise bad("losses", table, "a mapping class -> horizon -> member -> loss")
+    known = {f"{h:g}": h for h in horizons}
+    out = {}
+    for c, per_horizon in table.items():
+        if c not in site.class_names:
+            raise bad("losses", c, f"a class of the site ({', '.join(site.class_names)})")
+        if not isinstance(per_horizon, dict):
+            raise bad(f"losses.{c}", per_horizon, "a mapping horizon -> member -> loss")
+        for key, values in per_horizon.items():
+            if str(key) not in known:
+                raise bad(f"losses.{c}", key, f"a horizon in s ({', '.join(known)})")
+            if not isinstance(values, dict) or sorted(values) != sorted(MEMBERS):
+                raise bad(f"losses.{c}.{key}", values, f"a loss of each of {list(MEMBERS)}")
+            for m, v in values.items():
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                        math.isfinite(v) and v >= 0):
+                    raise bad(f"losses.{c}.{key}.{m}", v, "a finite number >= 0")
+            out[(c, known[str(key)])] = {m: float(v) for m, v in values.items()}
+    return out
