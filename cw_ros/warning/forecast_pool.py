@@ -74,7 +74,7 @@ class PooledForecaster:
                         for m in members}
         first = next(iter(self.members.values()))
         self.site, self.policy = first.site, first.policy
-        self._levels = {c.name: None for c in site.classes}
+        self._classes = set(site.class_names)
         # [T, class, level at T, {member: rise probabilities}, highest level since T,
         #  {horizon: scored}]
         self._pending = []
@@ -98,8 +98,7 @@ class PooledForecaster:
         """As :meth:`WarningForecaster.set_level`; also the outcome of pending forecasts."""
         for m in self.members.values():
             m.set_level(vehicle_class, level)
-        if vehicle_class in self._levels:
-            self._levels[vehicle_class] = int(level)
+        if vehicle_class in self._classes:
             for entry in self._pending:
                 if entry[1] == vehicle_class:
                     entry[4] = max(entry[4], int(level))
