@@ -3,8 +3,9 @@
 Before ``cw_ros.nodes.common.stop_signals``, Python's SIGINT handler raised
 ``KeyboardInterrupt`` wherever the main thread was; inside rclpy's ``take_message`` pybind11
 turned it into ``RuntimeError: Unable to convert call argument '0'``, and ``bringup`` ended as a
-FATAL error with status 1 in 11 of 12 Ctrl-Cs under a stream of samples.  SIGTERM (what
-``ros2 launch`` sends after SIGINT) ended every process without cleanup, status -15.
+FATAL error with status 1 in 11 of 12 Ctrl-Cs under a flood of samples.  On SIGTERM (what
+``ros2 launch`` sends after SIGINT) rclpy's handler shut the context down under ``replay``,
+which died with a traceback at its next publish.
 """
 
 import os

@@ -158,14 +158,15 @@ def stop_signals(on_stop=None):
     Python's own SIGINT handler raises ``KeyboardInterrupt`` at whatever the main thread runs
     at that moment: a callback halfway through an update, or rclpy's ``take_message``, where
     pybind11 reports it as ``RuntimeError: Unable to convert call argument '0' to Python
-    object``.  With samples arriving, 11 of 12 Ctrl-Cs of ``bringup`` ended that way, as a
-    FATAL error with status 1 (seen first when two test runs shared a DDS domain).  SIGTERM's
-    default (what ``ros2 launch`` sends after SIGINT, and what a service manager sends) ends
-    the process without running any ``finally``: a recorder loses its bag's summary.  With the
-    flag, the loop finishes the callback it is in, sees the flag and returns, and the process
-    shuts down cleanly.  A second signal raises ``KeyboardInterrupt`` as before, so a process
-    that hangs can still be interrupted.  The previous handlers come back on exit.  Outside
-    the main thread (where Python allows no handler) nothing is installed.
+    object``.  Under a flood of samples, 11 of 12 Ctrl-Cs of ``bringup`` ended that way, as a
+    FATAL error with status 1 (seen first when two test runs shared a DDS domain).  rclpy's
+    own handlers (SIGINT and SIGTERM, what ``ros2 launch`` sends after SIGINT and what a
+    service manager sends) shut the context down under the running code: ``replay`` then died
+    with a traceback at its next publish.  With the flag, the loop finishes the callback it is
+    in, sees the flag and returns, and the process shuts down cleanly.  A second signal
+    raises ``KeyboardInterrupt`` as before, so a process that hangs can still be interrupted.
+    The previous handlers come back on exit.  Outside the main thread (where Python allows no
+    handler) nothing is installed.
     """
     stop = threading.Event()
     if threading.current_thread() is not threading.main_thread():
