@@ -27,17 +27,15 @@ reason, and the process exits 1 with ``exit_when_done``.
 """
 
 import math
-import sys
 import threading
 
 import rclpy
 from cw_msgs.msg import SurfaceBuildProgress, SurfaceUpdate
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from cw_ros.nodes.common import (PROGRESS_QOS, SURFACE_UPDATE_QOS, StartupError, clock_seconds,
-                                 declare, init_rclpy, resolve_config_path, seconds_to_stamp,
-                                 short_message, spin_until_stopped, stop_signals)
+                                 declare, resolve_config_path, seconds_to_stamp, short_message,
+                                 spin_nodes)
 from cw_ros.nodes.lifecycle import ManagedNode
 
 ROAD_CLASSES = ["car", "van", "bus", "truck", "car_trailer", "car_light_trailer"]
@@ -199,27 +197,19 @@ class SurfaceGeneratorNode(ManagedNode):
 
 
 def main(args=None):
-    """Run ``surface_generator``; exit status 1 when the build failed (``exit_when_done``)."""
-    init_rclpy(args)
-    node = None
-    with stop_signals() as stop:
-        try:
-            node = SurfaceGeneratorNode()
-            node.start()
-            executor = SingleThreadedExecutor()
-            executor.add_node(node)
-            spin_until_stopped(executor, stop)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        except StartupError as exc:
-            print(f"[FATAL] {short_message(exc)}", file=sys.stderr, flush=True)
-            return 2
-        finally:
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
-    return 1 if node is not None and node.failed else 0
+    """Run ``surface_generator``; exit status 1 when the build failed (``exit_when_done``).
 
+    The process is ``spin_nodes``'s (its start-up errors, signals and shutdown); a finished
+    build that failed turns its status 0 into 1.
+    """
+    built = []
+
+    def node():
+        built.append(SurfaceGeneratorNode())
+        return built[-1]
+
+    status = spin_nodes([node], args)
+    return 1 if status == 0 and built and built[0].failed else status
 
 if __name__ == "__main__":
     raise SystemExit(main())
