@@ -1,8 +1,10 @@
 """``make demo`` with ``DEMO_SERVE=1`` (``scripts/demo.sh``): the page's address, then serving
 until interrupted.
 
-The shipped storm is replayed at rate 400 (about 18 s), on a free port; the test reads the
-address the script prints, waits for the line saying the replay ended, checks that the page
+A 15-min storm synthesised for the demo site's two anemometers is replayed at rate 400 (the
+shipped two-hour storm took 40-100 s here, and serving is what is tested, not a storm's
+decisions, which ``test_live_equals_batch`` checks), on a free port; the test reads the address
+the script prints, waits for the line saying the replay ended, checks that the page
 still serves the storm's last state, interrupts the script like Ctrl-C and sees it stop with
 status 0 and the page gone.
 """
@@ -14,6 +16,7 @@ import re
 import signal
 import socket
 import subprocess
+import sys
 import threading
 import time
 import urllib.error
@@ -33,9 +36,14 @@ def _free_port():
 @pytest.mark.ros
 def test_demo_serve_prints_the_address_and_serves_until_interrupted(tmp_path, ros_workspace):
     port = _free_port()
-    # the milder two-hour storm: serving is what is tested, not the severe storm's 3 h
+    bag = tmp_path / "storm"
+    subprocess.run([sys.executable, "-m", "cw_ros.commands", "bags", "synth-storm", str(bag),
+                    "--duration", "900", "--seed", "3",
+                    "--anemometer", "pier4_mast:/demo_viaduct/wind/pier4_mast:0:0:10",
+                    "--anemometer", "abutment_west:/demo_viaduct/wind/abutment_west:-300:0:6"],
+                   check=True, capture_output=True, cwd=ROOT)
     env = dict(os.environ, DEMO_SERVE="1", DEMO_RATE="400", DEMO_PORT=str(port),
-               DEMO_OUT=str(tmp_path / "demo"), DEMO_BAG=str(ROOT / "data" / "demo_storm"))
+               DEMO_OUT=str(tmp_path / "demo"), DEMO_BAG=str(bag))
     proc = subprocess.Popen(["bash", str(ROOT / "scripts" / "demo.sh")], cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)

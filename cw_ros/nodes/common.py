@@ -22,6 +22,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 from rclpy.signals import SignalHandlerOptions
 
 from cw_ros.messages import stamp_fields, statistics_fields, warning_fields
+from cw_ros.nodes.safety_timers import catch_up
 
 #: Anemometer streams: best effort (sensor data), volatile; keep the last 1000 so that a burst
 #: (20 anemometers at 20 Hz for 2.5 s, or a replay at high rate) waits instead of being lost.
@@ -188,14 +189,19 @@ def stop_signals(on_stop=None):
             signal.signal(sig, old)
 
 
-def spin_until_stopped(executor, stop, period=0.5):
+def spin_until_stopped(executor, stop, period=0.5, nodes=()):
     """Spin ``executor`` until ``stop`` is set or the context shuts down.
 
     ``spin_once`` with a timeout, so that a stop request is seen within ``period`` seconds even
     when nothing arrives (rclpy's ``EventsExecutor.spin()`` never dispatches either, 9.1.2).
+    Between events, the overdue runs of ``nodes``' safety timers are made
+    (:mod:`cw_ros.nodes.safety_timers`: a flood of messages cannot hold the heartbeat back);
+    pass ``nodes`` only when they all run on real time.
     """
     while rclpy.ok() and not stop.is_set():
         executor.spin_once(timeout_sec=period)
+        if nodes:
+            catch_up(nodes)
 
 
 def spin_node(factory, args=None, events=False):
@@ -239,7 +245,8 @@ def spin_nodes(factories, args=None, events=False):
             if events and nodes:
                 nodes[0].get_logger().info(f"executor: {type(executor).__name__}")
             phase = "while running"
-            spin_until_stopped(executor, stop)
+            real_time = not any(n.get_parameter("use_sim_time").value for n in nodes)
+            spin_until_stopped(executor, stop, nodes=nodes if real_time else ())
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         except StartupError as exc:

@@ -23,6 +23,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 
 from cw_ros.messages import stamp_seconds
 from cw_ros.nodes.lifecycle import ManagedNode
+from cw_ros.nodes.safety_timers import SafetyTimer
 from cw_ros.nodes.common import (SENSOR_QOS, STATISTICS_QOS, StartupError, clock_seconds,
                                  declare, resolve_config_path, seconds_to_stamp, spin_node,
                                  statistics_message)
@@ -108,8 +109,10 @@ class WindStatsNode(ManagedNode):
                 WindSample, anemometer.topic,
                 lambda msg, a=anemometer.id: self.on_sample(a, msg), SENSOR_QOS,
                 event_callbacks=events)
-        self.create_timer(self.period, self.on_tick)
-        self.create_timer(self._diag_period, self.on_diagnostics)
+        # not held back by a flood of samples (cw_ros.nodes.safety_timers): a silent sensor
+        # turns STALE on time while another one babbles
+        SafetyTimer(self, self.period, self.on_tick)
+        SafetyTimer(self, self._diag_period, self.on_diagnostics)
 
     def on_sample(self, anemometer_id, msg):
         """One WindSample: update the statistics, publish snapshots whose boundary passed."""

@@ -25,6 +25,7 @@ from cw_ros.nodes.common import (CONDITION_QOS, STATISTICS_QOS, SURFACE_UPDATE_Q
                                  resolve_config_path, spin_node)
 from cw_ros.messages import LEVEL_NAMES, snapshot_from_statistics
 from cw_ros.nodes.lifecycle import ManagedNode
+from cw_ros.nodes.safety_timers import SafetyTimer
 from cw_ros.warning.chain import build_monitor
 from cw_ros.warning.surface_reload import SurfaceReloader
 from cw_ros.wind.statistics import WindSnapshot
@@ -124,7 +125,10 @@ class WindWarningNode(ManagedNode):
         self.create_subscription(String, condition_topic, self.on_road_condition, CONDITION_QOS)
         self.create_subscription(SurfaceUpdate, updates_topic, self.on_surface_update,
                                  SURFACE_UPDATE_QOS)
-        self.create_timer(heartbeat, self.on_heartbeat)
+        # the heartbeat and its fail-safe are not held back by a flood of messages in this
+        # process (cw_ros.nodes.safety_timers)
+        self.heartbeat_timer = SafetyTimer(self, heartbeat, self.on_heartbeat)
+        self._caught_up_reported = 0
 
     def deactivate(self):
         """Stop taking statistics directly from wind_stats (the base drops the rest)."""
@@ -252,6 +256,16 @@ class WindWarningNode(ManagedNode):
             self._audit_lost_reported = lost
             values.update(audit_written=str(self.audit.written), audit_lost=str(lost),
                           audit_error=self.audit.last_error)
+        caught_up = self.heartbeat_timer.caught_up
+        if caught_up > self._caught_up_reported:
+            # the executor's queue held the heartbeat back (a flood of messages in this
+            # process): the spin loop ran it (cw_ros.nodes.safety_timers)
+            status.level = max(status.level, DiagnosticStatus.WARN)
+            late = caught_up - self._caught_up_reported
+            status.message += (f"; heartbeat held back by a flood of messages ({late} runs "
+                               "made by the spin loop)")
+        self._caught_up_reported = caught_up
+        values["heartbeats_caught_up"] = str(caught_up)
         if decision is not None and self.site.sections:
             values["degraded_sections"] = ", ".join(decision.degraded)
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
