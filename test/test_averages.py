@@ -242,3 +242,42 @@ def test_the_real_storm_imported_as_a_bag_replays_its_10_min_means(tmp_path):
     assert result.first_reached(3)["van"] is not None                   # CLOSED
     for vehicle in ("car", "bus", "truck", "car_trailer", "car_light_trailer"):
         assert result.first_reached(1)[vehicle] is None, vehicle
+
+
+BRIGHTWIND = ROOT / "data" / "brightwind_mast"
+
+
+def test_the_second_site_holds_eight_storms_of_one_anemometer_complete():
+    """data/brightwind_mast, read with the csv module: eight 24-h excerpts of one sensor, every
+    10-min interval present with a finite, non-zero mean (the south boom's zeros left out),
+    and the peaks that its README's table states (from the source's column)."""
+    files = sorted(BRIGHTWIND.glob("storm_*.csv"))
+    assert [f.stem[6:] for f in files] == [
+        "2016-01-29", "2016-02-01", "2016-12-23", "2016-12-26", "2017-01-11", "2017-02-03",
+        "2017-03-14", "2017-10-16"]
+    readme = (BRIGHTWIND / "README.md").read_text()
+    for f in files:
+        with open(f, newline="") as handle:
+            rows = list(csv.DictReader(handle))
+        assert {r["sensor"] for r in rows} == {"mast80N"}
+        stamps = np.array([datetime.datetime.fromisoformat(r["timestamp"]).timestamp()
+                           for r in rows])
+        assert stamps.size == 145 and np.all(np.diff(stamps) == 600.0)
+        speed = np.array([float(r["speed"]) for r in rows])
+        gust = np.array([float(r["speed_max"]) for r in rows])
+        direction = np.array([float(r["direction"]) for r in rows])
+        assert np.all(np.isfinite(speed)) and np.all(speed > 0) and np.all(gust >= speed)
+        assert np.all((direction >= 0) & (direction <= 360))
+        peak = int(np.argmax(speed))
+        assert peak == 72                                   # centred: 12 h either side
+        assert f"| `{f.name}` | {rows[peak]['timestamp'][:16]} | {speed[peak]:.2f} m/s" in readme
+    from cw_ros.warning.site import load_site
+    site = load_site(ROOT / "config" / "sites" / "brightwind_mast_viaduct.yaml")
+    assert site.anemometer_ids == ("mast80N",)
+    # the haute_borne viaduct moved, every setting unchanged but its id, text and anemometer
+    import yaml
+    moved, original = (yaml.safe_load((ROOT / "config" / "sites" / name).read_text())
+                       for name in ("brightwind_mast_viaduct.yaml", "haute_borne_viaduct.yaml"))
+    for key in ("site_id", "description", "anemometers"):
+        moved.pop(key), original.pop(key)
+    assert moved == original

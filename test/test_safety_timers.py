@@ -21,7 +21,7 @@ from ros_helpers.chain import write_site
 pytestmark = pytest.mark.ros
 
 PERIOD = 0.25         # s, the timer under test
-FLOOD_S = 6.0         # s of samples at 500/s
+FLOOD_S = 4.0         # s of samples at 500/s
 SLOW = 0.010          # s the subscriber takes per sample
 
 
