@@ -4,9 +4,9 @@ rclpy's ``EventsExecutor`` (``rclpy.experimental``, C++), which the live chain s
 time (:func:`cw_ros.nodes.common.make_executor`), serves one first-in-first-out queue of
 events without a bound (rclcpp issues #2771 and #3213 describe the same design).  A timer's
 event waits behind every message event queued before it.  When samples arrive faster than the
-chain takes them (a sensor babbling tens of thousands of samples per second, a replay sent
-without ``--rate``), the queue only grows, and ``wind_warning``'s 1-Hz heartbeat waited for
-the whole flood and then for the queue to drain: 1 warning in 30 s reached a subscriber,
+chain takes them (a sensor babbling tens of thousands of samples per second, a replay at a
+rate the chain cannot follow), the queue only grows, and ``wind_warning``'s 1-Hz heartbeat
+waited for the whole flood and then for the queue to drain: 1 warning in 30 s reached a subscriber,
 where 30 were due (session 29, reproduced in session 30).  A stale warning topic is what a sign
 controller must treat as a failed chain, but the warning's own fail-safe (statistics gone
 silent) runs in that heartbeat too, so the chain could not say it had failed.

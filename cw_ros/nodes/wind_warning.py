@@ -259,10 +259,10 @@ class WindWarningNode(ManagedNode):
         caught_up = self.heartbeat_timer.caught_up
         if caught_up > self._caught_up_reported:
             # the executor's queue held the heartbeat back (a flood of messages in this
-            # process): the spin loop ran it (cw_ros.nodes.safety_timers)
+            # process, or a long callback): the spin loop ran it (cw_ros.nodes.safety_timers)
             status.level = max(status.level, DiagnosticStatus.WARN)
             late = caught_up - self._caught_up_reported
-            status.message += (f"; heartbeat held back by a flood of messages ({late} runs "
+            status.message += (f"; heartbeat held back in the executor's queue ({late} runs "
                                "made by the spin loop)")
         self._caught_up_reported = caught_up
         values["heartbeats_caught_up"] = str(caught_up)
