@@ -19,7 +19,6 @@ import pathlib
 import sys
 
 import numpy as np
-from scipy import optimize
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -28,9 +27,7 @@ SITE = ROOT / "config" / "sites" / "demo_viaduct.yaml"
 ANEMOMETERS = ["pier4_mast:/demo_viaduct/wind/pier4_mast:0:0:10",
                "abutment_west:/demo_viaduct/wind/abutment_west:-400:0:6"]
 TRAIN = (11, 12, 13, 14, 15, 16)
-#: logit p is taken of p clipped to [EPS, 1 - EPS]: 500 paths resolve 1/500; a forecast of
-#: exactly 0 or 1 is "fewer than 1 path in 500"
-EPS = 1.0 / 1000.0
+
 
 
 def storm(seed):
@@ -58,38 +55,17 @@ def synth(path, seed, duration=7200.0):
     return path
 
 
-def logit(p):
-    """``ln(p / (1 - p))`` of ``p`` clipped to ``[EPS, 1 - EPS]``."""
-    p = np.clip(p, EPS, 1.0 - EPS)
-    return np.log(p / (1.0 - p))
-
-
-def fit(p, o):
-    """Maximum-likelihood (a, b) of the logistic recalibration of forecasts ``p``, events ``o``."""
-    x = logit(p)
-
-    def loss(ab):
-        z = ab[0] + ab[1] * x
-        # -log likelihood of Bernoulli outcomes, stable for large |z|
-        return float(np.sum(np.logaddexp(0.0, z) - o * z))
-
-    return optimize.minimize(loss, np.array([0.0, 1.0]), method="Nelder-Mead",
-                             options={"xatol": 1e-6, "fatol": 1e-9, "maxiter": 4000}).x
-
-
 def main():
     """Make the training storms, backtest the raw forecast, fit and write the coefficients."""
-    from cw_ros.batch.forecast import backtest, pairs, run_backtest
+    from cw_ros.batch.forecast import backtest, pooled_pairs, run_backtest
+    from cw_ros.batch.recalibration import fit_logistic
     from cw_ros.warning.forecast import ForecastSettings
     out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "calibration")
     out.mkdir(parents=True, exist_ok=True)
     bags = [synth(out / f"train_{s}", s) for s in TRAIN]
     raw = ForecastSettings(calibration=())
     _, records = run_backtest(bags, SITE, out / "bt", settings=raw)
-    scored = {}
-    for forecasts, result in records:
-        for h, a in pairs(forecasts, result).items():
-            scored[h] = np.vstack([scored[h], a]) if h in scored else a
+    scored = pooled_pairs(records)
     lines = ["training storms (seed: approach km, pressure hPa, speed m/s): "
              + "; ".join(f"{s}: {', '.join(f'{v:.1f}' for v in storm(s))}" for s in TRAIN)]
     coefficients = []
@@ -98,7 +74,7 @@ def main():
             lines.append(f"{h / 60:.0f} min: too few scored rises, not recalibrated")
             continue
         p, o = scored[h][:, 0], scored[h][:, 1]
-        a, b = fit(p, o)
+        a, b = fit_logistic(p, o)
         coefficients.append((h, round(float(a), 4), round(float(b), 4)))
         lines.append(f"{h / 60:.0f} min: a = {a:.4f}, b = {b:.4f} ({int(o.sum())} rises in "
                      f"{o.size} forecasts)")

@@ -332,12 +332,19 @@ def lift_errors(forecasts, result, policy=None):
     return out
 
 
-def backtest(forecasts_by_record, horizons=(600.0, 1800.0, 3600.0)):
-    """Score forecasts of one or more records: ``[(forecasts, analysis result), ...]``."""
-    scored, leads, lifts = {}, [], []
+def pooled_pairs(forecasts_by_record):
+    """:func:`pairs` of several records ``[(forecasts, analysis result), ...]``, stacked."""
+    scored = {}
     for forecasts, result in forecasts_by_record:
         for h, a in pairs(forecasts, result).items():
             scored[h] = np.vstack([scored[h], a]) if h in scored else a
+    return scored
+
+
+def backtest(forecasts_by_record, horizons=(600.0, 1800.0, 3600.0)):
+    """Score forecasts of one or more records: ``[(forecasts, analysis result), ...]``."""
+    scored, leads, lifts = pooled_pairs(forecasts_by_record), [], []
+    for forecasts, result in forecasts_by_record:
         leads += lead_times(forecasts, result)
         lifts += lift_errors(forecasts, result)
     brier, bp, bc, sp, sc, events, rel, cal = score(scored, horizons)

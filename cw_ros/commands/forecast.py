@@ -5,7 +5,9 @@ analysed as ``crosswind bags analyze`` does, the forecasts the ``warning_forecas
 publish are computed from the analysis, and they are scored (several bags: pooled):
 Brier score and skill against persistence and climatology per horizon, the reliability
 diagram (``reliability.png``), the lead time of each rise and the lifting time error
-(``backtest.txt``); see :mod:`cw_ros.batch.forecast`.
+(``backtest.txt``); see :mod:`cw_ros.batch.forecast`.  ``--fit-calibration`` fits the site's
+own recalibration of the rise probabilities on the raw forecasts and writes it to
+``calibration.json``; ``--calibration FILE`` applies one (:mod:`cw_ros.batch.recalibration`).
 """
 
 import pathlib
@@ -33,20 +35,41 @@ def add_backtest_parser(sub):
     p.add_argument("--pool-losses", type=pathlib.Path, default=None, metavar="FILE",
                    help="model pool: start every record from the losses in FILE (a "
                         "pool_losses.json an earlier backtest wrote; default equal weights)")
+    p.add_argument("--calibration", type=pathlib.Path, default=None, metavar="FILE",
+                   help="recalibrate the rise probabilities with FILE (a calibration.json "
+                        "that --fit-calibration wrote for this site and model)")
+    p.add_argument("--fit-calibration", action="store_true",
+                   help="fit the site's recalibration on these records' raw forecasts and "
+                        "write it to OUT/calibration.json")
     p.set_defaults(func=run_backtest_command)
 
 
 def run_backtest_command(args):
     """``crosswind bags backtest``."""
-    from cw_ros.batch.forecast import run_backtest
+    from cw_ros.batch.forecast import pooled_pairs, run_backtest
+    from cw_ros.batch.recalibration import fit_calibration, read_calibration, write_calibration
+    from cw_ros.warning.site import load_site
 
     first = args.bag[0]
     out = args.out or first.with_name(first.name.removesuffix(".mcap") + "-backtest")
-    settings = ForecastSettings(seed=args.seed, n_paths=args.paths, period=args.period,
-                                model=args.model)
     if args.pool_losses is not None and args.model != "pool":
         raise SystemExit(f"--pool-losses: only with --model pool, not {args.model}")
-    scores, records = run_backtest(args.bag, args.site, out, policy=args.policy,
+    if (args.calibration is not None or args.fit_calibration) and args.model == "pool":
+        raise SystemExit("--calibration, --fit-calibration: not with --model pool (its members "
+                         "would be recalibrated, not the pooled probability)")
+    if args.calibration is not None and args.fit_calibration:
+        raise SystemExit("--fit-calibration fits on the raw forecasts: not with --calibration")
+    site = load_site(args.site)
+    calibration = ()
+    if args.calibration is not None:
+        try:
+            calibration = read_calibration(args.calibration, site,
+                                           ForecastSettings.horizons, args.model)
+        except (OSError, ValueError) as exc:
+            raise SystemExit(f"--calibration: {exc}") from None
+    settings = ForecastSettings(seed=args.seed, n_paths=args.paths, period=args.period,
+                                model=args.model, calibration=calibration)
+    scores, records = run_backtest(args.bag, site, out, policy=args.policy,
                                    settings=settings, pool_losses=args.pool_losses)
     print(f"{sum(len(f) for f, _ in records)} forecasts over {len(records)} record(s)")
     print(scores.summary(), end="")
@@ -54,4 +77,9 @@ def run_backtest_command(args):
     print(f"report: {out / 'backtest.txt'}")
     if args.model == "pool":
         print(f"pool losses: {out / 'pool_losses.json'}")
+    if args.fit_calibration:
+        fitted, lines = fit_calibration(pooled_pairs(records), settings.horizons)
+        write_calibration(out / "calibration.json", fitted, site.site_id, args.model, args.bag)
+        print("recalibration fitted on the raw forecasts:\n  " + "\n  ".join(lines))
+        print(f"calibration: {out / 'calibration.json'}")
     return 0

@@ -9,12 +9,14 @@ assumptions are in :mod:`cw_ros.warning.forecast`; ``crosswind bags backtest`` c
 same forecasts offline.  A bad message is counted and never fatal.
 """
 
+import dataclasses
 import pathlib
 
 from cw_msgs.msg import WarningForecast, WindStatistics, WindWarning
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from cw_ros.batch.recalibration import read_calibration
 from cw_ros.messages import stamp_seconds, snapshot_from_statistics
 from cw_ros.nodes.common import (WARNING_QOS, StartupError, declare,
                                  fill_rclpy, resolve_config_path, spin_node)
@@ -83,6 +85,11 @@ class WarningForecastNode(Node):
                               "model pool: file of the members' cumulative Brier losses, read "
                               "at start if it exists and rewritten (atomically) after every "
                               "forecast; empty: the weights start equal and are not kept.")
+        calibration_file = declare(self, "calibration_file", "",
+                                   "The site's recalibration of the rise probabilities (a "
+                                   "calibration.json that crosswind bags backtest "
+                                   "--fit-calibration wrote for this site and model); empty: "
+                                   "the raw probabilities.")
         if not site_file:
             raise StartupError("warning_forecast: parameter site_file is required")
         try:
@@ -90,6 +97,13 @@ class WarningForecastNode(Node):
             site, monitor = build_monitor(resolve_config_path(site_file),
                                           policy=policy or None,
                                           surfaces_dir=surfaces_dir or None)
+            if calibration_file:
+                if settings.model == "pool":
+                    raise ValueError("calibration_file: not with model pool (its members "
+                                     "would be recalibrated, not the pooled probability)")
+                settings = dataclasses.replace(settings, calibration=read_calibration(
+                    resolve_config_path(calibration_file), site, settings.horizons,
+                    settings.model))
             self.losses_file = (pathlib.Path(losses_file)
                                 if losses_file and settings.model == "pool" else None)
             losses = (read_losses(self.losses_file, site, settings.horizons)
@@ -105,6 +119,10 @@ class WarningForecastNode(Node):
                                           losses=losses)
         if losses is not None:
             self.get_logger().info(f"pool: weights from {self.losses_file}")
+        if settings.calibration:
+            self.get_logger().info(f"rise probabilities recalibrated from {calibration_file}: "
+                                   + ", ".join(f"{h / 60:g} min a {a:g} b {b:g}"
+                                               for h, a, b in settings.calibration))
         self.scheduler = ForecastScheduler(self.forecaster)
         self.publisher = self.create_publisher(WarningForecast, forecast_topic, WARNING_QOS)
         self.create_subscription(WindStatistics, statistics_topic, self.on_statistics,
