@@ -28,7 +28,7 @@ import sys
 import zipfile
 
 SENSOR = "mast80N"
-STORMS = 8
+STORMS = 16
 SEPARATION = datetime.timedelta(hours=48)
 HALF_WINDOW = datetime.timedelta(hours=12)
 MEMBER = "brightwind/demo_datasets/demo_data.csv"

@@ -247,14 +247,15 @@ def test_the_real_storm_imported_as_a_bag_replays_its_10_min_means(tmp_path):
 BRIGHTWIND = ROOT / "data" / "brightwind_mast"
 
 
-def test_the_second_site_holds_eight_storms_of_one_anemometer_complete():
-    """data/brightwind_mast, read with the csv module: eight 24-h excerpts of one sensor, every
+def test_the_second_site_holds_sixteen_storms_of_one_anemometer_complete():
+    """data/brightwind_mast, read with the csv module: 16 24-h excerpts of one sensor, every
     10-min interval present with a finite, non-zero mean (the south boom's zeros left out),
     and the peaks that its README's table states (from the source's column)."""
     files = sorted(BRIGHTWIND.glob("storm_*.csv"))
     assert [f.stem[6:] for f in files] == [
-        "2016-01-29", "2016-02-01", "2016-12-23", "2016-12-26", "2017-01-11", "2017-02-03",
-        "2017-03-14", "2017-10-16"]
+        "2016-01-26", "2016-01-29", "2016-02-01", "2016-02-07", "2016-02-16", "2016-09-28",
+        "2016-12-23", "2016-12-26", "2017-01-11", "2017-01-13", "2017-02-03", "2017-02-21",
+        "2017-02-26", "2017-03-14", "2017-10-02", "2017-10-16"]
     readme = (BRIGHTWIND / "README.md").read_text()
     for f in files:
         with open(f, newline="") as handle:
