@@ -14,8 +14,10 @@ deviation and maximum (m/s), with the 78-m vane's 10-min mean direction (``Dir78
 FROM).  The 80-m south boom (``Spd80mS``) is left out: it reads 0.0 from 2017 on (a failed or
 removed sensor), through two of the storms.
 
-The rule was fixed before anything was scored on these records (data/brightwind_mast/README.md
-says how they were used).
+The rule was fixed before anything was scored on these records.  It first cut the eight
+strongest storms (STORMS = 8), scored by the README's first rule; STORMS = 16 then added the
+next eight, unseen, as the test of its second rule (the files cut before are the same byte
+for byte; data/brightwind_mast/README.md says how each was used).
 
 Data: brightwind 2.7.0 (MIT), ``demo_datasets/demo_data.csv``.
 """

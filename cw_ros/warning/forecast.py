@@ -132,7 +132,9 @@ HORIZONS = (600.0, 1800.0, 3600.0)
 #: hardly better at 30 min (0.1702 -> 0.1666), and left 30 min outside the calibration band
 #: either way: the raw model's reliability is not a monotone function of p that one storm set
 #: shares with another (bins of p 0.14 say 0.37 on the held-out storms, 0.19 on the training
-#: ones).  Kept as a setting so that a site can apply one fitted to its own record.
+#: ones).  Kept as a setting so that a site can apply one fitted to its own record
+#: (``crosswind bags backtest --fit-calibration``, the node's ``calibration_file``:
+#: ``cw_ros.batch.recalibration``).
 CALIBRATION = ()
 #: logit p of p clipped to [1e-3, 1 - 1e-3]: 500 paths resolve 1/500, so a Monte Carlo 0 or 1
 #: means "fewer than one path in 500" (scripts/calibrate_forecast.py uses the same clip)
