@@ -282,3 +282,8 @@ def test_the_second_site_holds_sixteen_storms_of_one_anemometer_complete():
     for key in ("site_id", "description", "anemometers"):
         moved.pop(key), original.pop(key)
     assert moved == original
+    # the recalibration fitted on ranks 1-8 (data/brightwind_mast/README.md), as shipped
+    from cw_ros.batch.recalibration import read_calibration
+    shipped = ROOT / "config" / "sites" / "brightwind_mast_viaduct.calibration.json"
+    fitted = read_calibration(shipped, site, (600.0, 1800.0, 3600.0), "structural")
+    assert [h for h, _, _ in fitted] == [600.0, 1800.0, 3600.0]
