@@ -124,6 +124,11 @@ def test_a_calibrated_backtest_forecasts_the_map_of_the_raw_one(tmp_path):
                     assert q == pytest.approx(expected, rel=1e-9), (f_raw.time, h, p, q)
                     mapped += 1
     assert compared > 100 and mapped > 20
+    # the report says which recalibration its figures are of
+    assert (tmp_path / "cal" / "backtest.txt").read_text().splitlines()[-1].endswith(
+        "recalibration: 10 min a -0.6 b 0.7, 30 min a 0.4 b 1.3")
+    assert (tmp_path / "raw" / "backtest.txt").read_text().splitlines()[-1].endswith(
+        "recalibration: none")
 
 
 def test_the_command_refuses_what_it_cannot_apply(tmp_path, capsys):

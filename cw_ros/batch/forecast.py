@@ -426,6 +426,10 @@ def run_backtest(bags, site_file, out, policy=None, settings=ForecastSettings(),
             f"{h / 60:.0f} min {alone.skill_persistence[h]:.3f} / "
             f"{alone.skill_climatology[h]:.3f} ({alone.events[h][0]} of {alone.events[h][1]})"
             for h in settings.horizons) + "\n"
+    text += (f"settings: model {settings.model}, a forecast every {settings.period:g} s, "
+             f"{settings.n_paths} paths, seed {settings.seed}; recalibration: "
+             + (", ".join(f"{h / 60:g} min a {a:g} b {b:g}" for h, a, b in settings.calibration)
+                or "none") + "\n")
     tmp = out / ".backtest.txt.tmp"
     tmp.write_text(text)
     tmp.replace(out / "backtest.txt")
