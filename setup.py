@@ -29,7 +29,8 @@ setup(
         ("bin", ["bin/crosswind"]),  # on PATH after sourcing install/setup.bash
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
-        ("share/" + package_name + "/config/sites", glob("config/sites/*.yaml")),
+        ("share/" + package_name + "/config/sites",
+         glob("config/sites/*.yaml") + glob("config/sites/*.json")),
         ("share/" + package_name + "/config/vehicles", glob("config/vehicles/*.yaml")),
         ("share/" + package_name + "/config/surfaces", glob("config/surfaces/*.npz")),
         ("share/" + package_name + "/config/surfaces/quasi_static",
