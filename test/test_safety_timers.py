@@ -2,10 +2,12 @@
 
 rclpy's ``EventsExecutor`` serves its events first in, first out: when messages arrive faster
 than the process takes them, a timer's event waits behind all of them.  Here a subscriber that
-takes 10 ms per message (at most 100 messages/s) gets 500 samples/s from a sensor in another
-process, so its queue grows by about 400 events/s: without the safety timers' check the timer
-is held back for seconds (the control run shows it), with it the timer keeps its period.  The
-outcome rests on that fivefold overload, not on the machine's speed.
+takes 20 ms per message (at most 50 messages/s) gets 500 samples/s from a sensor in another
+process, so its queue grows by about 450 events/s: without the safety timers' check the timer
+is held back for seconds (the control run shows it: none or one run in 4 s where 16 were
+due, in the runs here), with it the timer keeps its period.  The outcome rests on that tenfold overload,
+not on the machine's speed: first in, first out, a tenfold overload leaves at most a tenth of
+the runs due plus one.
 """
 
 import subprocess
@@ -22,7 +24,7 @@ pytestmark = pytest.mark.ros
 
 PERIOD = 0.25         # s, the timer under test
 FLOOD_S = 4.0         # s of samples at 500/s
-SLOW = 0.010          # s the subscriber takes per sample
+SLOW = 0.020          # s the subscriber takes per sample
 
 
 @pytest.fixture
@@ -95,12 +97,12 @@ def _largest_gap(runs, until):
 def test_without_the_check_the_flood_holds_the_timer_back(default_context, ros_workspace):
     """The control: the same flood and timer, the spin loop not checking."""
     runs, _ = _flooded([], catch_up=False, ros_workspace=ros_workspace)
-    assert _largest_gap(runs, FLOOD_S) > 2.0, runs      # 8 periods and more
+    assert len(runs) <= 0.25 * FLOOD_S / PERIOD, runs   # 4 of the 16 due, at most
 
 
 def test_the_spin_loop_keeps_a_flooded_timer_on_its_period(default_context, ros_workspace):
     runs, probe = _flooded([], catch_up=True, ros_workspace=ros_workspace)
-    # due every PERIOD, overdue after 1.1 PERIOD; a spin returns after each 10-ms callback
+    # due every PERIOD, overdue after 1.1 PERIOD; a spin returns after each 20-ms callback
     assert _largest_gap(runs, FLOOD_S) < 4 * PERIOD, runs
     assert len(runs) >= 0.5 * FLOOD_S / PERIOD, runs
     assert probe.caught_up >= 0.5 * len(runs)       # made by the spin loop, not the executor
