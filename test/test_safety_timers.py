@@ -5,9 +5,9 @@ than the process takes them, a timer's event waits behind all of them.  Here a s
 takes 20 ms per message (at most 50 messages/s) gets 500 samples/s from a sensor in another
 process, so its queue grows by about 450 events/s: without the safety timers' check the timer
 is held back for seconds (the control run shows it: none or one run in 4 s where 16 were
-due, in the runs here), with it the timer keeps its period.  The outcome rests on that tenfold overload,
-not on the machine's speed: first in, first out, a tenfold overload leaves at most a tenth of
-the runs due plus one.
+due, in the runs here), with it the timer keeps its period.  The outcome rests on that
+tenfold overload, not on the machine's speed: first in, first out, a tenfold overload leaves
+at most a tenth of the runs due plus one.
 """
 
 import subprocess
