@@ -29,6 +29,8 @@ import pathlib
 import sys
 import zipfile
 
+from storm_excerpts import strongest_peaks, write_excerpts
+
 SENSOR = "mast80N"
 STORMS = 16
 SEPARATION = datetime.timedelta(hours=48)
@@ -63,25 +65,10 @@ def main(argv=None):
             speeds[datetime.datetime.fromisoformat(r["Timestamp"])] = float(r["Spd80mN"])
         except ValueError:
             continue
-    peaks = []
-    for stamp, speed in sorted(speeds.items(), key=lambda item: -item[1]):
-        if all(abs(stamp - p) >= SEPARATION for p, _ in peaks):
-            peaks.append((stamp, speed))
-        if len(peaks) == STORMS:
-            break
-    out.mkdir(parents=True, exist_ok=True)
-    for peak, speed in sorted(peaks):
-        keep = [r for r in rows
-                if abs(datetime.datetime.fromisoformat(r["Timestamp"]) - peak) <= HALF_WINDOW]
-        path = out / f"storm_{peak.date().isoformat()}.csv"
-        tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "w", newline="") as f:
-            writer = csv.writer(f, lineterminator="\n")
-            writer.writerow(COLUMNS)
-            for r in keep:
-                writer.writerow([SENSOR, *(r[c] for c in SOURCE_COLUMNS)])
-        tmp.replace(path)
-        print(f"{path}: {len(keep)} rows, peak {peak.isoformat()} {speed:.2f} m/s")
+    peaks = strongest_peaks(speeds, STORMS, SEPARATION)
+    write_excerpts(out, rows, peaks,
+                   lambda r: datetime.datetime.fromisoformat(r["Timestamp"]), HALF_WINDOW,
+                   COLUMNS, lambda r: [SENSOR, *(r[c] for c in SOURCE_COLUMNS)])
     return 0
 
 

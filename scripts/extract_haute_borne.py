@@ -27,6 +27,8 @@ import pathlib
 import sys
 import zipfile
 
+from storm_excerpts import strongest_peaks, write_excerpts
+
 TURBINES = ("R80711", "R80790")
 STORMS = 20
 SEPARATION = datetime.timedelta(hours=48)
@@ -64,25 +66,10 @@ def main(argv=None):
             continue
         stamp = datetime.datetime.fromisoformat(r["Date_time"])
         strongest[stamp] = max(strongest.get(stamp, speed), speed)
-    peaks = []
-    for stamp, speed in sorted(strongest.items(), key=lambda item: -item[1]):
-        if all(abs(stamp - p) >= SEPARATION for p, _ in peaks):
-            peaks.append((stamp, speed))
-        if len(peaks) == STORMS:
-            break
-    out.mkdir(parents=True, exist_ok=True)
-    for peak, speed in sorted(peaks):
-        keep = [r for r in rows
-                if abs(datetime.datetime.fromisoformat(r["Date_time"]) - peak) <= HALF_WINDOW]
-        path = out / f"storm_{peak.date().isoformat()}.csv"
-        tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "w", newline="") as f:
-            writer = csv.writer(f, lineterminator="\n")
-            writer.writerow(COLUMNS)
-            for r in keep:
-                writer.writerow([r[c] for c in COLUMNS])
-        tmp.replace(path)
-        print(f"{path}: {len(keep)} rows, peak {peak.isoformat()} {speed:.2f} m/s")
+    peaks = strongest_peaks(strongest, STORMS, SEPARATION)
+    write_excerpts(out, rows, peaks,
+                   lambda r: datetime.datetime.fromisoformat(r["Date_time"]), HALF_WINDOW,
+                   COLUMNS, lambda r: [r[c] for c in COLUMNS])
     return 0
 
 
