@@ -14,7 +14,6 @@ Held out (never used here): the shipped storm ``data/demo_storm`` and the test s
 ``test/test_forecast.py`` (seeds 1-3), on which the calibrated forecast is scored.
 """
 
-import math
 import pathlib
 import sys
 
@@ -58,7 +57,7 @@ def synth(path, seed, duration=7200.0):
 def main():
     """Make the training storms, backtest the raw forecast, fit and write the coefficients."""
     from cw_ros.batch.forecast import backtest, pooled_pairs, run_backtest
-    from cw_ros.batch.recalibration import fit_logistic
+    from cw_ros.batch.recalibration import MIN_RISES, fit_calibration
     from cw_ros.warning.forecast import ForecastSettings
     out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "calibration")
     out.mkdir(parents=True, exist_ok=True)
@@ -68,16 +67,8 @@ def main():
     scored = pooled_pairs(records)
     lines = ["training storms (seed: approach km, pressure hPa, speed m/s): "
              + "; ".join(f"{s}: {', '.join(f'{v:.1f}' for v in storm(s))}" for s in TRAIN)]
-    coefficients = []
-    for h in raw.horizons:
-        if h not in scored or scored[h][:, 1].sum() < 10:
-            lines.append(f"{h / 60:.0f} min: too few scored rises, not recalibrated")
-            continue
-        p, o = scored[h][:, 0], scored[h][:, 1]
-        a, b = fit_logistic(p, o)
-        coefficients.append((h, round(float(a), 4), round(float(b), 4)))
-        lines.append(f"{h / 60:.0f} min: a = {a:.4f}, b = {b:.4f} ({int(o.sum())} rises in "
-                     f"{o.size} forecasts)")
+    coefficients, fitted = fit_calibration(scored, raw.horizons)
+    lines += fitted
     lines.append("raw training scores:\n" + backtest(records, raw.horizons).summary())
     calibrated = ForecastSettings(calibration=tuple(coefficients))
     lines.append(f"CALIBRATION = {calibrated.calibration!r}")
@@ -86,7 +77,9 @@ def main():
     tmp.write_text(text)
     tmp.replace(out / "calibration.txt")
     print(text)
-    return 0 if all(math.isfinite(a) and math.isfinite(b) for _, a, b in coefficients) else 1
+    # a horizon with enough rises whose fit failed (fit_calibration leaves it raw): status 1
+    enough = [h for h in raw.horizons if h in scored and scored[h][:, 1].sum() >= MIN_RISES]
+    return 0 if len(coefficients) == len(enough) else 1
 
 
 if __name__ == "__main__":
