@@ -245,8 +245,7 @@ def spin_nodes(factories, args=None, events=False):
             if events and nodes:
                 nodes[0].get_logger().info(f"executor: {type(executor).__name__}")
             phase = "while running"
-            real_time = not any(n.get_parameter("use_sim_time").value for n in nodes)
-            spin_until_stopped(executor, stop, nodes=nodes if real_time else ())
+            spin_until_stopped(executor, stop, nodes=() if on_sim_time(nodes) else nodes)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         except StartupError as exc:
@@ -278,11 +277,16 @@ def make_executor(nodes, events=True):
     single-threaded executor), unless the environment says ``CW_ROS_EXECUTOR=single``.  It
     ignores callback groups; these nodes use the default group on one thread anyway.
     """
-    sim_time = any(n.get_parameter("use_sim_time").value for n in nodes)
-    if events and not sim_time and os.environ.get("CW_ROS_EXECUTOR", "events") != "single":
+    single = os.environ.get("CW_ROS_EXECUTOR", "events") == "single"
+    if events and not single and not on_sim_time(nodes):
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
     return SingleThreadedExecutor()
+
+
+def on_sim_time(nodes):
+    """Whether any of ``nodes`` runs on simulated time (``use_sim_time``)."""
+    return any(n.get_parameter("use_sim_time").value for n in nodes)
 
 
 def short_message(exc, limit=2000):
